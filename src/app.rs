@@ -239,7 +239,7 @@ fn compute_errors(
     };
     for &c in cells {
         let x = mesh.cell_coords(c);
-        if !fs.u.is_empty() {
+        if !fs.u.is_empty() && exact.has_displacement() {
             if let (Exact::Elastic(e), Some(d)) = (exact, d) {
                 let r = mechanics::element_error_contributions(
                     &x,
@@ -292,6 +292,48 @@ fn compute_errors(
         out.insert("pressure_l2_rel".to_string(), rel(g[4], g[5]));
     }
     out
+}
+
+/// Sneddon's crack: relative L2 error of the opening over the crack without the 10% of its length
+/// nearest each tip (|s| <= 0.8 a), with the opening linear on each fracture cell (5-point Gauss on
+/// the clipped piece). Computed from the gathered fields, so the same on every rank.
+fn opening_error(mesh: &Mesh, system: &System, fs: &Fieldset, exact: &Exact) -> Option<f64> {
+    let Exact::Sneddon {
+        centre,
+        tangent,
+        half_length,
+        ..
+    } = exact
+    else {
+        return None;
+    };
+    let fm = system.fmech.as_ref()?;
+    let smax = 0.8 * half_length;
+    let (mut num, mut den) = (0.0, 0.0);
+    for (k, f) in fm.faces.iter().enumerate() {
+        let n = fm.geometry[k].normal;
+        let x = [mesh.points[f[0][0] as usize], mesh.points[f[0][1] as usize]];
+        let s = x.map(|p| (p[0] - centre[0]) * tangent[0] + (p[1] - centre[1]) * tangent[1]);
+        let w = [0, 1].map(|e| {
+            let (up, um) = (fs.u[f[0][e] as usize], fs.u[f[1][e] as usize]);
+            (up[0] - um[0]) * n[0] + (up[1] - um[1]) * n[1]
+        });
+        let (lo, hi) = (s[0].min(s[1]).max(-smax), s[0].max(s[1]).min(smax));
+        if hi <= lo || (s[1] - s[0]).abs() == 0.0 {
+            continue;
+        }
+        for &(xi, wt) in crate::physics::quadrature::line_rule(9) {
+            let sq = lo + (hi - lo) * xi;
+            let t = (sq - s[0]) / (s[1] - s[0]);
+            let wh = (1.0 - t) * w[0] + t * w[1];
+            let p = [centre[0] + sq * tangent[0], centre[1] + sq * tangent[1]];
+            let we = exact.opening(p).unwrap_or(0.0);
+            let jw = (hi - lo) * wt;
+            num += jw * (wh - we).powi(2);
+            den += jw * we * we;
+        }
+    }
+    (den > 0.0).then(|| (num / den).sqrt())
 }
 
 /// Quantities of interest at time t (same on every rank): top settlement, centre pressure, plate
@@ -401,7 +443,7 @@ fn write_output(
     biot: f64,
     p0: f64,
     exact: Option<&Exact>,
-    fractures: (&[[u32; 2]], &[f64], &FlowFields),
+    fractures: (&[[u32; 2]], &[(&str, Vec<f64>)]),
     lines: &[case::SampleLine],
     pvd: &mut Pvd,
 ) -> Result<(), AppError> {
@@ -490,18 +532,17 @@ fn write_output(
     write_vtu(&dir.join(&file), &piece)
         .map_err(|e| AppError::Run(format!("cannot write {}: {e}", dir.join(&file).display())))?;
     pvd.add(t, &file, 0);
-    if !fractures.0.is_empty() && !fs.pf.is_empty() {
+    if !fractures.0.is_empty() && !fractures.1.is_empty() {
         // Fracture cells as their own line mesh, in the same time series (part 1).
         let piece = VtuPiece {
             points: &mesh.points,
             cells: CellsRef::Lines(fractures.0),
             point_data: vec![],
-            cell_data: vec![
-                ("fracture_pressure", FieldData::Scalar(&fs.pf)),
-                ("aperture", FieldData::Scalar(fractures.1)),
-                ("fracture_flux", FieldData::Scalar(&fractures.2.along)),
-                ("matrix_exchange", FieldData::Scalar(&fractures.2.exchange)),
-            ],
+            cell_data: fractures
+                .1
+                .iter()
+                .map(|(name, v)| (*name, FieldData::Scalar(v)))
+                .collect(),
         };
         let ffile = format!("{case_name}_{index:04}_fractures.vtu");
         write_vtu(&dir.join(&ffile), &piece).map_err(|e| {
@@ -514,6 +555,77 @@ fn write_output(
     Ok(())
 }
 
+/// The cell arrays of the fracture VTU: pressure, apertures, fluxes (with flow); opening, slip and
+/// the mechanical aperture `w0 + opening` (with mechanics).
+fn fracture_cell_data(
+    system: &System,
+    fs: &Fieldset,
+    flow_apertures: &[f64],
+) -> Vec<(&'static str, Vec<f64>)> {
+    use crate::physics::interface;
+    let mut out = Vec::new();
+    // Opening and slip per fracture cell from the gathered displacement (split mesh).
+    let mut hydraulic: Option<Vec<(f64, f64)>> = None;
+    if let Some(fm) = &system.fmech {
+        let mut opening = Vec::with_capacity(fm.faces.len());
+        let mut slip = Vec::with_capacity(fm.faces.len());
+        let mut aperture = Vec::with_capacity(fm.faces.len());
+        let mut hyd = Vec::with_capacity(fm.faces.len());
+        for (k, f) in fm.faces.iter().enumerate() {
+            let mut u = [0.0; 8];
+            for side in 0..2 {
+                for e in 0..2 {
+                    let v = fs.u[f[side][e] as usize];
+                    u[4 * side + 2 * e] = v[0];
+                    u[4 * side + 2 * e + 1] = v[1];
+                }
+            }
+            let g = &fm.geometry[k];
+            let (w, sl) = interface::end_jumps(&u, g);
+            let wn = 0.5 * (w[0] + w[1]);
+            opening.push(wn);
+            slip.push(0.5 * (sl[0] + sl[1]));
+            let w0 = fm.law[k].aperture;
+            aperture.push(w0 + wn);
+            hyd.push(match &fm.coupling {
+                Some(c) if c.cubic[k] => interface::hydraulic_aperture(w0, wn),
+                _ => (w0, 0.0),
+            });
+        }
+        if !fs.pf.is_empty() {
+            out.push(("fracture_pressure", fs.pf.clone()));
+        }
+        out.push(("opening", opening));
+        out.push(("slip", slip));
+        out.push(("aperture", aperture));
+        if fm.coupling.is_some() {
+            out.push(("hydraulic_aperture", hyd.iter().map(|h| h.0).collect()));
+        }
+        hydraulic = Some(hyd);
+    } else if !fs.pf.is_empty() {
+        out.push(("fracture_pressure", fs.pf.clone()));
+        out.push(("aperture", flow_apertures.to_vec()));
+    }
+    if !fs.pf.is_empty() {
+        let t = |k: usize| match &hydraulic {
+            Some(h) => {
+                system
+                    .connection_transmissibility(k as u32, &|c| h[c as usize])
+                    .0
+            }
+            None => system
+                .flow
+                .as_ref()
+                .and_then(|f| f.fractures.as_ref())
+                .map_or(0.0, |fr| fr.dfm.connections[k].transmissibility),
+        };
+        let ff = fracture_fluxes(system.flow.as_ref(), fs, &t);
+        out.push(("fracture_flux", ff.along));
+        out.push(("matrix_exchange", ff.exchange));
+    }
+    out
+}
+
 /// Fluxes of the fracture cells (m^2/s per m of thickness): the mean magnitude of the along-fracture
 /// fluxes through the cell's ends, and the net flow from the matrix into the cell.
 #[derive(Default)]
@@ -522,7 +634,11 @@ struct FlowFields {
     exchange: Vec<f64>,
 }
 
-fn fracture_fluxes(flow: Option<&crate::system::FlowData>, fs: &Fieldset) -> FlowFields {
+fn fracture_fluxes(
+    flow: Option<&crate::system::FlowData>,
+    fs: &Fieldset,
+    transmissibility: &dyn Fn(usize) -> f64,
+) -> FlowFields {
     use crate::physics::flow::dfm::ConnKind;
     let Some((f, fr)) = flow.and_then(|f| f.fractures.as_ref().map(|fr| (f, fr))) else {
         return FlowFields::default();
@@ -531,17 +647,15 @@ fn fracture_fluxes(flow: Option<&crate::system::FlowData>, fs: &Fieldset) -> Flo
     let mut along = vec![0.0; n];
     let mut ends = vec![0usize; n];
     let mut exchange = vec![0.0; n];
-    for c in &fr.dfm.connections {
+    for (k, c) in fr.dfm.connections.iter().enumerate() {
+        let t = transmissibility(k);
         match c.kind {
             ConnKind::MatrixFracture => {
-                let q =
-                    f.mobility * c.transmissibility * (fs.p[c.a as usize] - fs.pf[c.b as usize]);
+                let q = f.mobility * t * (fs.p[c.a as usize] - fs.pf[c.b as usize]);
                 exchange[c.b as usize] += q;
             }
             ConnKind::FractureFracture => {
-                let q =
-                    (f.mobility * c.transmissibility * (fs.pf[c.a as usize] - fs.pf[c.b as usize]))
-                        .abs();
+                let q = (f.mobility * t * (fs.pf[c.a as usize] - fs.pf[c.b as usize])).abs();
                 for k in [c.a, c.b] {
                     along[k as usize] += q;
                     ends[k as usize] += 1;
@@ -655,30 +769,102 @@ fn boundary_inflows(
     q
 }
 
-/// Exact preallocation of the pressure-pressure block in the numbering of the "p" split.
+/// Exact preallocation of the pressure-pressure block in the numbering of the "p" split (matrix
+/// and fracture pressures): TPFA faces and the DFM pairs `fracture_pairs` (global DOFs).
 fn pressure_preallocation(
     tpfa: &crate::physics::flow::Tpfa,
-    part: &Partition,
+    dofs: &DofMap,
     rank: usize,
+    fracture_pairs: &[[i32; 2]],
 ) -> (Vec<i32>, Vec<i32>) {
-    let n = part.num_owned_cells(rank);
-    let mut d = vec![1i32; n];
+    let n = dofs.p_range(rank).1 + dofs.pf_range(rank).1;
+    let first = dofs.p_split_first(rank);
+    let mut cols: Vec<Vec<i32>> = (0..n).map(|i| vec![(first + i) as i32]).collect();
+    let pairs = tpfa
+        .faces
+        .iter()
+        .map(|f| [dofs.p(f.cells[0]), dofs.p(f.cells[1])])
+        .chain(fracture_pairs.iter().copied());
+    for [a, b] in pairs {
+        let (sa, sb) = (dofs.p_split_of_global(a), dofs.p_split_of_global(b));
+        if sa < 0 || sb < 0 {
+            continue;
+        }
+        for (me, other) in [(sa, sb), (sb, sa)] {
+            let i = me as usize;
+            if i >= first && i < first + n {
+                cols[i - first].push(other);
+            }
+        }
+    }
+    let mut d = vec![0i32; n];
     let mut o = vec![0i32; n];
-    let first = part.cell_start[rank];
-    for f in &tpfa.faces {
-        let [a, b] = f.cells;
-        for (me, other) in [(a, b), (b, a)] {
-            if part.cell_owner[me as usize] as usize == rank {
-                let i = part.cell_new[me as usize] as usize - first;
-                if part.cell_owner[other as usize] as usize == rank {
-                    d[i] += 1;
-                } else {
-                    o[i] += 1;
-                }
+    for (i, c) in cols.iter_mut().enumerate() {
+        c.sort_unstable();
+        c.dedup();
+        for &j in c.iter() {
+            if (j as usize) >= first && (j as usize) < first + n {
+                d[i] += 1;
+            } else {
+                o[i] += 1;
             }
         }
     }
     (d, o)
+}
+
+/// Matrix pairs (global DOFs) of the split-node fracture terms: the 8 face DOFs of each fracture
+/// cell with each other and with its pressure (F, volume change), and the pressure rows of the
+/// DFM connections whose transmissibility depends on openings with the face DOFs of those cells.
+fn fracture_face_pairs(
+    system: &System,
+    fm: &crate::system::FractureMechanics,
+    dofs: &DofMap,
+) -> Vec<[i32; 2]> {
+    use crate::physics::flow::dfm::ConnKind;
+    use crate::system::ConnLaw;
+    let face_dofs = |k: usize| -> Vec<i32> {
+        fm.faces[k]
+            .iter()
+            .flatten()
+            .flat_map(|&v| [dofs.u(v, 0), dofs.u(v, 1)])
+            .collect()
+    };
+    let with_pf = dofs.num_fracture_dofs() > 0;
+    let mut out = Vec::new();
+    for k in 0..fm.faces.len() {
+        let fd = face_dofs(k);
+        for &a in &fd {
+            for &b in &fd {
+                out.push([a, b]);
+            }
+            if with_pf {
+                out.push([a, dofs.pf(k as u32)]);
+            }
+        }
+    }
+    if let (Some(cp), Some(fr)) = (
+        &fm.coupling,
+        system.flow.as_ref().and_then(|f| f.fractures.as_ref()),
+    ) {
+        for (k, c) in fr.dfm.connections.iter().enumerate() {
+            let rows = match c.kind {
+                ConnKind::MatrixFracture => [dofs.p(c.a), dofs.pf(c.b)],
+                ConnKind::FractureFracture => [dofs.pf(c.a), dofs.pf(c.b)],
+            };
+            let cells: Vec<u32> = match &cp.connections[k] {
+                Some(ConnLaw::MatrixFracture { .. }) => vec![c.b],
+                Some(ConnLaw::FractureFracture { group }) => group.clone(),
+                None => Vec::new(),
+            };
+            for g in cells {
+                for b in face_dofs(g as usize) {
+                    out.extend(rows.iter().map(|&r| [r, b]));
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The recipe a scene uses by default.
@@ -736,13 +922,48 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     let Scene {
         mut mech,
         mut flow,
-        plates,
+        mut plates,
         plate_forces,
         exact,
         notes,
     } = scene::build(&case, &mesh).map_err(AppError::Input)?;
     for n in &notes {
         rep.say(n);
+    }
+    // Fractures with mechanics: the displacement lives on the split mesh (one node per copy), with
+    // the same triangles, so the cell partition carries over.
+    let split = match (&mut mech, case.fractures.is_empty()) {
+        (Some(m), false) => Some(
+            crate::fracture::mechanics::build_split(&case, &mesh, m, &mut plates, flow.as_ref())
+                .map_err(AppError::Input)?,
+        ),
+        _ => None,
+    };
+    let (split_mesh, mut fmech, face_cell) = match split {
+        Some(s) => {
+            let first: Vec<u32> = s
+                .topo
+                .cells
+                .iter()
+                .map(|c| c.minus_cell.map_or(c.plus_cell, |m| m.min(c.plus_cell)))
+                .collect();
+            (Some(s.mesh), Some(s.faces), first)
+        }
+        None => (None, None, Vec::new()),
+    };
+    let mesh_geo = &mesh;
+    let mesh: &Mesh = split_mesh.as_ref().unwrap_or(&mesh);
+    let part = if split_mesh.is_some() {
+        Partition::from_cell_owner(mesh, nranks, part.cell_owner.clone())
+    } else {
+        part
+    };
+    if let Some(fm) = &mut fmech {
+        // A fracture cell belongs to the owner of its lower-numbered neighbour (as in the flow).
+        fm.owner = face_cell
+            .iter()
+            .map(|&c| part.cell_owner[c as usize])
+            .collect();
     }
     // A fracture cell belongs to the owner of its first neighbouring triangle.
     let mut fracture_owner = Vec::new();
@@ -764,11 +985,15 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         &plates,
         &fracture_owner,
     );
-    let fracture_lines: Vec<[u32; 2]> = flow
-        .as_ref()
-        .and_then(|f| f.fractures.as_ref())
-        .map(|fr| fr.dfm.fracture_cells.iter().map(|c| c.0).collect())
-        .unwrap_or_default();
+    // Fracture cells as lines: on the split mesh, through the `+` copies.
+    let fracture_lines: Vec<[u32; 2]> = match &fmech {
+        Some(fm) => fm.faces.iter().map(|f| f[0]).collect(),
+        None => flow
+            .as_ref()
+            .and_then(|f| f.fractures.as_ref())
+            .map(|fr| fr.dfm.fracture_cells.iter().map(|c| c.0).collect())
+            .unwrap_or_default(),
+    };
     let fracture_apertures: Vec<f64> = flow
         .as_ref()
         .and_then(|f| f.fractures.as_ref())
@@ -801,7 +1026,14 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         .as_ref()
         .map(|m| m.dirichlet_exact.clone())
         .unwrap_or_default();
-    let system = System::new(&mesh, &dofs, &part, rank, mech, flow);
+    let nonlinear = fmech.as_ref().is_some_and(|fm| {
+        fm.law.iter().any(|l| l.contact > 0.0)
+            || fm
+                .coupling
+                .as_ref()
+                .is_some_and(|c| c.cubic.iter().any(|&b| b))
+    });
+    let system = System::with_fracture_mechanics(mesh, &dofs, &part, rank, mech, flow, fmech);
 
     // PETSc objects.
     let recipe = default_recipe(mech_on, flow_on);
@@ -827,13 +1059,17 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 .collect(),
             None => Vec::new(),
         };
+    let mut extra_pairs = fracture_pairs.clone();
+    if let Some(fm) = &system.fmech {
+        extra_pairs.extend(fracture_face_pairs(&system, fm, &dofs));
+    }
     let (d_nnz, o_nnz) = preallocation(
-        &mesh,
+        mesh,
         &dofs,
         system.flow.as_ref().map(|f| &f.tpfa),
         rank,
         bs,
-        &fracture_pairs,
+        &extra_pairs,
     );
     let mut jac = Mat::new_square(world, "", nlocal, bs, &d_nnz, &o_nnz)?;
     let mut x = Vector::mpi(world, nlocal)?;
@@ -909,8 +1145,12 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         for g in dofs.extra_diagonal(rank) {
             owned_dirichlet.push((g, 0.0));
         }
-        for i in 0..p_count {
-            xv[p_first - lo + i] = p0;
+        let (pf_first, nf_local) = dofs.pf_range(rank);
+        for i in (0..p_count)
+            .map(|i| p_first + i)
+            .chain(pf_first..pf_first + nf_local)
+        {
+            xv[i - lo] = p0;
         }
     }
     let stats = Rc::new(RefCell::new(CallbackStats::default()));
@@ -922,7 +1162,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         &self_comm,
         &system,
         &x,
-        true,
+        !nonlinear,
         step_state.clone(),
         stats.clone(),
     )?;
@@ -935,8 +1175,12 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         let d = d_matrix.expect("mechanics");
         let k_dr = 0.5 * (d[(0, 0)] + d[(0, 1)]);
         let coef = biot * biot / k_dr;
-        let (dn, on) =
-            pressure_preallocation(&system.flow.as_ref().expect("flow").tpfa, &part, rank);
+        let (dn, on) = pressure_preallocation(
+            &system.flow.as_ref().expect("flow").tpfa,
+            &dofs,
+            rank,
+            &fracture_pairs,
+        );
         let sp = Mat::new_square(world, "fs_", p_count, 1, &dn, &on)?;
         schur_pre = Some(sp.share()?);
         callbacks.schur_pre = Some((sp, coef));
@@ -951,7 +1195,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         if let Some(ns) = &near_null {
             compose_near_null_space(&is_u, ns)?;
         }
-        let is_p = IndexSet::stride(world, p_count, p_first)?;
+        let is_p = IndexSet::stride(world, p_count + dofs.pf_range(rank).1, p_first)?;
         pc.field_split_set_is("u", &is_u)?;
         pc.field_split_set_is("p", &is_p)?;
         if let Some(sp) = &schur_pre {
@@ -1070,7 +1314,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                   summary: &mut Summary,
                   qh: &mut Vec<(f64, BTreeMap<String, f64>)>| {
         if let Some(ex) = &exact {
-            let errs = compute_errors(
+            let mut errs = compute_errors(
                 world,
                 &mesh,
                 &system.cells,
@@ -1080,6 +1324,9 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 p0,
                 t,
             );
+            if let Some(e) = opening_error(mesh, &system, fs, ex) {
+                errs.insert("opening_l2_rel".into(), e);
+            }
             summary.error_history.push(ErrorRecord {
                 time: t,
                 errors: errs.clone(),
@@ -1097,6 +1344,31 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         );
         if let Some(f) = &system.flow {
             q.extend(boundary_inflows(&mesh, f, fs));
+        }
+        if !fs.u.is_empty() {
+            let uy = fs.u.iter().fold(0.0f64, |a, u| a.max(u[1].abs()));
+            let ux = fs.u.iter().fold(0.0f64, |a, u| a.max(u[0].abs()));
+            q.insert("displacement_y_max_abs".into(), uy);
+            q.insert("displacement_x_max_abs".into(), ux);
+        }
+        if let Some(fm) = &system.fmech {
+            let mut wmax = f64::NEG_INFINITY;
+            for (k, f) in fm.faces.iter().enumerate() {
+                let n = fm.geometry[k].normal;
+                for e in 0..2 {
+                    let (up, um) = (fs.u[f[0][e] as usize], fs.u[f[1][e] as usize]);
+                    wmax = wmax.max((up[0] - um[0]) * n[0] + (up[1] - um[1]) * n[1]);
+                }
+            }
+            if wmax.is_finite() {
+                q.insert("opening_max".into(), wmax);
+            }
+            if let Some(Exact::Sneddon {
+                half_length, scale, ..
+            }) = &exact
+            {
+                q.insert("opening_max_exact".into(), scale * half_length);
+            }
         }
         if let (Some(Exact::FractureFlow { inflow }), Some(qin)) = (&exact, q.get("inflow_left")) {
             let rel = (qin - inflow).abs() / inflow.abs();
@@ -1132,8 +1404,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 exact.as_ref(),
                 (
                     &fracture_lines,
-                    &fracture_apertures,
-                    &fracture_fluxes(system.flow.as_ref(), fs),
+                    &fracture_cell_data(&system, fs, &fracture_apertures),
                 ),
                 &case.output.lines,
                 pvd,
@@ -1265,8 +1536,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     summary.add_time("total", t_total.elapsed().as_secs_f64());
     summary.jacobian_assemblies = s.jacobian_assemblies as u64;
     summary.mesh = MeshInfo {
-        cells: mesh.num_cells() as u64,
-        nodes: mesh.num_nodes() as u64,
+        cells: mesh_geo.num_cells() as u64,
+        nodes: mesh_geo.num_nodes() as u64,
         min_angle_deg: quality.min_angle_deg,
         h_max: quality.max_edge,
     };

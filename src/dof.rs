@@ -203,20 +203,24 @@ impl DofMap {
         self.p_split_of_global(self.p_index[cell as usize])
     }
 
-    /// The "p"-split index of a global pressure DOF, or -1 for any other DOF.
+    /// The "p"-split index of a global pressure DOF (matrix or fracture: the split holds both, in
+    /// the order `[p | pf]` of each rank), or -1 for any other DOF.
     pub fn p_split_of_global(&self, g: i32) -> i32 {
         if g < 0 || !self.fields.pressure {
             return -1;
         }
         let g = g as usize;
         let r = self.rank_offset.partition_point(|&o| o <= g) - 1;
-        if g < self.rank_offset[r] + self.counts[r].0
-            || g >= self.rank_offset[r] + self.counts[r].0 + self.counts[r].1
-        {
+        if g < self.rank_offset[r] + self.counts[r].0 || g >= self.rank_offset[r + 1] {
             return -1;
         }
-        let before: usize = self.counts[..r].iter().map(|c| c.1).sum();
+        let before = self.p_split_first(r);
         (before + g - self.rank_offset[r] - self.counts[r].0) as i32
+    }
+
+    /// The first "p"-split index of `rank` (matrix and fracture pressures of the ranks before it).
+    pub fn p_split_first(&self, rank: usize) -> usize {
+        (0..rank).map(|k| self.counts[k].1 + self.nf_rank[k]).sum()
     }
 
     /// Global index of the pressure of fracture cell `f`.

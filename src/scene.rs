@@ -35,6 +35,14 @@ pub enum Exact {
     FractureFlow {
         inflow: f64,
     },
+    /// Sneddon's pressurized crack: centre, unit tangent, half-length a (m), and the opening scale
+    /// `4 (1 - nu^2) b_f p / E` (dimensionless); opening `scale sqrt(a^2 - s^2)`.
+    Sneddon {
+        centre: [f64; 2],
+        tangent: [f64; 2],
+        half_length: f64,
+        scale: f64,
+    },
 }
 
 impl Exact {
@@ -47,7 +55,7 @@ impl Exact {
                 solution.displacement(x[0] - origin[0], x[1] - origin[1], t)
             }
             Exact::Poro(m) => m.displacement(x, t),
-            Exact::FractureFlow { .. } => [0.0, 0.0],
+            Exact::FractureFlow { .. } | Exact::Sneddon { .. } => [0.0, 0.0],
         }
     }
 
@@ -58,7 +66,28 @@ impl Exact {
             Exact::Terzaghi { solution, base } => Some(solution.pressure(x[1] - base, t)),
             Exact::Mandel { solution, origin } => Some(solution.pressure(x[0] - origin[0], t)),
             Exact::Poro(m) => Some(m.pressure(x, t)),
-            Exact::FractureFlow { .. } => None,
+            Exact::FractureFlow { .. } | Exact::Sneddon { .. } => None,
+        }
+    }
+
+    /// Whether [`Exact::displacement`] is a displacement field to compare with.
+    pub fn has_displacement(&self) -> bool {
+        !matches!(self, Exact::FractureFlow { .. } | Exact::Sneddon { .. })
+    }
+
+    /// Sneddon: the exact opening at the point `x` on the crack line (0 beyond the tips).
+    pub fn opening(&self, x: [f64; 2]) -> Option<f64> {
+        match self {
+            Exact::Sneddon {
+                centre,
+                tangent,
+                half_length,
+                scale,
+            } => {
+                let s = (x[0] - centre[0]) * tangent[0] + (x[1] - centre[1]) * tangent[1];
+                Some(scale * (half_length * half_length - s * s).max(0.0).sqrt())
+            }
+            _ => None,
         }
     }
 
@@ -123,12 +152,18 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
         0.0
     };
     let (lo, hi) = bbox(mesh);
-    if !case.fractures.is_empty() && mech_on {
-        return Err(format!(
-            "{src}: [[fracture]] with physics.mechanics = true needs split-node mechanics, which this version does not have yet; run the fractures with flow only (physics.mechanics = false)"
-        ));
-    }
 
+    if case.exact.as_ref().map(|e| e.solution) == Some(ExactSolution::Sneddon) {
+        let ok = case
+            .fractures
+            .first()
+            .is_some_and(|f| f.points.len() == 2 && f.pressure.is_some());
+        if !ok {
+            return Err(format!(
+                "{src}: [exact] solution = \"sneddon\" needs a first [[fracture]] that is one straight segment (two points) with a `pressure`; add `pressure = 1.0e6` to fracture.0 or split the polyline"
+            ));
+        }
+    }
     let exact = case.exact.as_ref().map(|e| match e.solution {
         ExactSolution::ElasticMms => Exact::Elastic(Arc::new(ElasticMms {
             amplitude: e.amplitude,
@@ -163,6 +198,29 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
                 dp / (mu * (l / (km * h) + a / (kf * h)))
             };
             Exact::FractureFlow { inflow }
+        }
+        ExactSolution::Sneddon => {
+            let crack = case.fractures.first();
+            let (a, b) = crack
+                .map(|f| (f.points[0], f.points[f.points.len() - 1]))
+                .unwrap_or(([0.0, 0.0], [1.0, 0.0]));
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let l = d[0].hypot(d[1]);
+            let (bf, dp) = crack
+                .map(|f| {
+                    (
+                        f.biot_coefficient,
+                        f.pressure.unwrap_or(0.0) - case.flow.initial_pressure,
+                    )
+                })
+                .unwrap_or((0.0, 0.0));
+            let nu = mat.poisson_ratio;
+            Exact::Sneddon {
+                centre: [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])],
+                tangent: [d[0] / l, d[1] / l],
+                half_length: 0.5 * l,
+                scale: 4.0 * (1.0 - nu * nu) * bf * dp / mat.young_modulus,
+            }
         }
         ExactSolution::PoroMmsLinear | ExactSolution::PoroMmsQuadratic => Exact::Poro(PoroMms {
             elastic: ElasticMms {

@@ -6,6 +6,7 @@
 
 use crate::dof::DofMap;
 use crate::mesh::Mesh;
+use crate::physics::interface;
 use crate::physics::mechanics;
 use nalgebra::Matrix3;
 
@@ -122,6 +123,45 @@ pub struct FractureFlow {
     pub owner: Vec<u32>,
 }
 
+/// Split-node fracture mechanics (see [`crate::physics::interface`]). With it, [`System::mesh`] is the
+/// split mesh ([`crate::fracture::split_mesh`]): its nodes are the node copies.
+pub struct FractureMechanics {
+    /// Per fracture cell: the copies of its ends on the `+` and `-` sides, `[[+0, +1], [-0, -1]]`.
+    pub faces: Vec<[[u32; 2]; 2]>,
+    pub geometry: Vec<crate::physics::interface::FaceGeometry>,
+    pub law: Vec<crate::physics::interface::FaceLaw>,
+    /// Scenes without flow: the pressure change `pf - p0` (Pa) on each fracture cell's faces.
+    pub prescribed: Vec<f64>,
+    /// Owning rank of each fracture cell.
+    pub owner: Vec<u32>,
+    /// Coupled scenes: how the fracture flow depends on the opening.
+    pub coupling: Option<ApertureCoupling>,
+}
+
+/// Dependence of the fracture flow on the opening (coupled scenes with fractures).
+pub struct ApertureCoupling {
+    /// Per fracture cell: the cubic law `kf = w^2/12` is evaluated at the current hydraulic aperture
+    /// ([`crate::physics::interface::hydraulic_aperture`]).
+    pub cubic: Vec<bool>,
+    /// Per fracture cell: the mass balance has the volume change `L (w - w^n)`.
+    pub volume_change: Vec<bool>,
+    /// Per fracture cell: the fixed permeability (m^2) of the cells without the cubic law.
+    pub permeability: Vec<f64>,
+    /// Per DFM connection: its law when it involves a cubic-law cell, else `None` (constant).
+    pub connections: Vec<Option<ConnLaw>>,
+}
+
+/// Aperture-dependent transmissibility of one DFM connection.
+#[derive(Clone, Debug)]
+pub enum ConnLaw {
+    /// Matrix-fracture: `T = 1 / (1/alpha_m + 1/alpha_f)`, with `alpha_f = 2 L kf / w` of the fracture
+    /// cell and the matrix half-transmissibility stored as `1/alpha_m`.
+    MatrixFracture { inv_alpha_matrix: f64 },
+    /// Fracture-fracture by star-delta at a node shared by the fracture cells `group`:
+    /// `T_ab = alpha_a alpha_b / sum_k alpha_k` with `alpha_k = 2 w_k kf_k / L_k`.
+    FractureFracture { group: Vec<u32> },
+}
+
 /// Flow data of a scene (cell-centred TPFA).
 pub struct FlowData {
     pub tpfa: crate::physics::flow::Tpfa,
@@ -175,6 +215,9 @@ pub struct System<'a> {
     pub fracture_cells: Vec<u32>,
     pub fracture_connections: Vec<u32>,
     pub fracture_boundary: Vec<u32>,
+    /// Split-node fracture mechanics, and the fracture cells whose faces this rank evaluates.
+    pub fmech: Option<FractureMechanics>,
+    pub fracture_faces: Vec<u32>,
     pub layout: LocalLayout,
     /// Owned global DOF range.
     pub range: (usize, usize),
@@ -267,7 +310,20 @@ impl<'a> System<'a> {
         part: &crate::partition::Partition,
         rank: usize,
         mech: Option<MechanicsData>,
+        flow: Option<FlowData>,
+    ) -> System<'a> {
+        Self::with_fracture_mechanics(mesh, dofs, part, rank, mech, flow, None)
+    }
+
+    /// [`System::new`] with split-node fracture mechanics (`mesh` is then the split mesh).
+    pub fn with_fracture_mechanics(
+        mesh: &'a Mesh,
+        dofs: &'a DofMap,
+        part: &crate::partition::Partition,
+        rank: usize,
+        mech: Option<MechanicsData>,
         mut flow: Option<FlowData>,
+        fmech: Option<FractureMechanics>,
     ) -> System<'a> {
         let cells = part.owned_cells(rank);
         let mut own = vec![false; mesh.num_cells()];
@@ -341,6 +397,47 @@ impl<'a> System<'a> {
                 }
             }
         }
+        let mut fracture_faces = Vec::new();
+        if let Some(fm) = &fmech {
+            let with_pf = !need_frac.is_empty();
+            for (k, &o) in fm.owner.iter().enumerate() {
+                if o as usize == rank {
+                    fracture_faces.push(k as u32);
+                    if with_pf {
+                        need_frac[k] = true;
+                    }
+                }
+            }
+            // Every fracture cell whose pressure is read also has its opening read (volume change,
+            // aperture-dependent transmissibilities); groups of owned star-delta connections too.
+            if let Some(c) = &fm.coupling {
+                for &k in &fracture_connections {
+                    if let Some(ConnLaw::FractureFracture { group }) = &c.connections[k as usize] {
+                        for &g in group {
+                            need_frac[g as usize] = true;
+                        }
+                    }
+                }
+            }
+            let mut need_face = vec![false; fm.faces.len()];
+            for &k in &fracture_faces {
+                need_face[k as usize] = true;
+            }
+            if fm.coupling.is_some() {
+                for (k, &n) in need_frac.iter().enumerate() {
+                    need_face[k] |= n;
+                }
+            }
+            for (k, face) in fm.faces.iter().enumerate() {
+                if need_face[k] {
+                    for side in face {
+                        for &v in side {
+                            need_node[v as usize] = true;
+                        }
+                    }
+                }
+            }
+        }
         let layout = LocalLayout::build(mesh, dofs, &need_node, &need_cell, &need_frac);
         let range = dofs.range(rank);
         System {
@@ -355,6 +452,8 @@ impl<'a> System<'a> {
             fracture_cells,
             fracture_connections,
             fracture_boundary,
+            fmech,
+            fracture_faces,
             layout,
             range,
         }
@@ -590,6 +689,7 @@ impl<'a> System<'a> {
             }
         }
         self.fracture_residual(x, x_old, step, sink)?;
+        self.face_residual(x, sink);
         if let Some(m) = &self.mech {
             for &(g, fval) in &m.point_forces {
                 if g >= self.range.0 as i32 && g < self.range.1 as i32 {
@@ -602,7 +702,7 @@ impl<'a> System<'a> {
 
     /// Jacobian d(residual)/dx for a step of length `step.dt`, mirroring [`System::residual`] term by
     /// term. Dirichlet u rows and columns are dropped (the caller adds a unit diagonal).
-    pub fn jacobian(&self, step: StepInfo, sink: &mut dyn MatSink) {
+    pub fn jacobian(&self, x: &[f64], step: StepInfo, sink: &mut dyn MatSink) {
         let coupled = self.mech.is_some() && self.flow.is_some();
         if let Some(m) = &self.mech {
             let b = self
@@ -675,7 +775,9 @@ impl<'a> System<'a> {
                 }
             }
         }
-        self.fracture_jacobian(step, sink);
+        self.fracture_jacobian(x, step, sink);
+        self.face_jacobian(x, sink);
+        self.aperture_jacobian(x, step, sink);
     }
 }
 
@@ -707,6 +809,7 @@ impl System<'_> {
             } else {
                 fr.storage[k as usize] * (p - po)
             };
+            let r = r + self.volume_change(k, x, x_old).0;
             sink.add(&[self.dofs.pf(k)], &[sc * r]);
         }
         if dt > 0.0 {
@@ -730,7 +833,7 @@ impl System<'_> {
                     self.dofs.pf(c.b),
                 );
                 let (flux, _, _) = crate::physics::flow::face_flux(
-                    c.transmissibility,
+                    self.conn_transmissibility(k, x).0,
                     f.mobility,
                     pa,
                     pb,
@@ -752,7 +855,7 @@ impl System<'_> {
             for &k in &self.fracture_boundary {
                 let (fc, alpha, pb, xe) = fr.boundary[k as usize];
                 let (flux, _) = crate::physics::flow::boundary_pressure_flux(
-                    alpha,
+                    self.boundary_alpha(fc, alpha, x).0,
                     f.mobility,
                     self.pf_value(fc, x),
                     pb,
@@ -770,7 +873,7 @@ impl System<'_> {
 
     /// Jacobian of [`System::fracture_residual`]. Connection entries are inserted even when zero
     /// (undrained step) so that the assembled pattern never changes.
-    fn fracture_jacobian(&self, step: StepInfo, sink: &mut dyn MatSink) {
+    fn fracture_jacobian(&self, x: &[f64], step: StepInfo, sink: &mut dyn MatSink) {
         use crate::physics::flow::dfm::ConnKind;
         let Some(f) = &self.flow else { return };
         let Some(fr) = &f.fractures else { return };
@@ -791,13 +894,299 @@ impl System<'_> {
                 ConnKind::FractureFracture => self.dofs.pf(c.a),
             };
             let idx = [ga, self.dofs.pf(c.b)];
-            let t = sc * dt * f.mobility * c.transmissibility;
+            let t = sc * dt * f.mobility * self.conn_transmissibility(k, x).0;
             sink.add(&idx, &idx, &[t, -t, -t, t]);
         }
         for &k in &self.fracture_boundary {
             let (fc, alpha, _, _) = fr.boundary[k as usize];
             let g = self.dofs.pf(fc);
+            let alpha = self.boundary_alpha(fc, alpha, x).0;
             sink.add(&[g], &[g], &[sc * dt * f.mobility * alpha]);
+        }
+    }
+}
+
+/// Split-node fracture faces and the aperture coupling.
+impl System<'_> {
+    /// Global rows of the 8 face DOFs of fracture cell `k` (-1 for prescribed components).
+    fn face_rows(&self, fm: &FractureMechanics, k: u32) -> [i32; 8] {
+        let dir = &self.mech.as_ref().expect("mechanics").dirichlet;
+        let f = &fm.faces[k as usize];
+        let mut rows = [0i32; 8];
+        for side in 0..2 {
+            for e in 0..2 {
+                let v = f[side][e];
+                for c in 0..2 {
+                    rows[4 * side + 2 * e + c] = if dir[2 * v as usize + c].is_some() {
+                        -1
+                    } else {
+                        self.dofs.u(v, c)
+                    };
+                }
+            }
+        }
+        rows
+    }
+
+    /// The 8 face displacements of fracture cell `k` in the local array `x`.
+    fn face_values(&self, fm: &FractureMechanics, k: u32, x: &[f64]) -> [f64; 8] {
+        let f = &fm.faces[k as usize];
+        let mut u = [0.0; 8];
+        for side in 0..2 {
+            for e in 0..2 {
+                let s = self.layout.node_slot[f[side][e] as usize];
+                u[4 * side + 2 * e] = x[s[0] as usize];
+                u[4 * side + 2 * e + 1] = x[s[1] as usize];
+            }
+        }
+        u
+    }
+
+    /// Pressure change `pf - p0` acting on the faces of fracture cell `k`.
+    fn face_pressure_change(&self, fm: &FractureMechanics, k: u32, x: &[f64]) -> f64 {
+        match &self.flow {
+            Some(f) if f.fractures.is_some() => self.pf_value(k, x) - f.initial_pressure,
+            _ => fm.prescribed.get(k as usize).copied().unwrap_or(0.0),
+        }
+    }
+
+    /// Face tractions of the owned fracture cells (pressure, springs, contact).
+    fn face_residual(&self, x: &[f64], sink: &mut dyn VecSink) {
+        let Some(fm) = &self.fmech else { return };
+        for &k in &self.fracture_faces {
+            let u = self.face_values(fm, k, x);
+            let dp = self.face_pressure_change(fm, k, x);
+            let r = interface::face_residual(&u, dp, &fm.geometry[k as usize], &fm.law[k as usize]);
+            sink.add(&self.face_rows(fm, k), &r);
+        }
+    }
+
+    /// Jacobian of [`System::face_residual`]: the spring/contact stiffness and the F block.
+    fn face_jacobian(&self, x: &[f64], sink: &mut dyn MatSink) {
+        let Some(fm) = &self.fmech else { return };
+        let with_pf = self.flow.as_ref().is_some_and(|f| f.fractures.is_some());
+        for &k in &self.fracture_faces {
+            let (g, law) = (&fm.geometry[k as usize], &fm.law[k as usize]);
+            let rows = self.face_rows(fm, k);
+            let u = self.face_values(fm, k, x);
+            sink.add(&rows, &rows, &interface::face_stiffness(&u, g, law));
+            if with_pf {
+                sink.add(
+                    &rows,
+                    &[self.dofs.pf(k)],
+                    &interface::face_pressure_column(g, law),
+                );
+            }
+        }
+    }
+
+    /// Hydraulic aperture of fracture cell `k` at `x` and its derivative with respect to the mean
+    /// opening: the current one for cubic-law cells of a coupled scene, else `(w0, 0)`.
+    pub fn aperture(&self, k: u32, x: &[f64]) -> (f64, f64) {
+        match &self.fmech {
+            Some(fm) if fm.coupling.as_ref().is_some_and(|c| c.cubic[k as usize]) => {
+                let u = self.face_values(fm, k, x);
+                let w0 = fm.law[k as usize].aperture;
+                interface::hydraulic_aperture(
+                    w0,
+                    interface::mean_opening(&u, &fm.geometry[k as usize]),
+                )
+            }
+            Some(fm) => (fm.law[k as usize].aperture, 0.0),
+            None => (0.0, 0.0),
+        }
+    }
+
+    /// Half-transmissibilities of fracture cell `k` at hydraulic aperture `w`, with their
+    /// derivatives in `w`: across (`2 L kf / w`, toward a matrix cell) and along (`2 w kf / L`).
+    fn fracture_alphas(&self, fm: &FractureMechanics, k: u32, w: f64) -> [(f64, f64); 2] {
+        let c = fm.coupling.as_ref().expect("aperture coupling");
+        let l = fm.geometry[k as usize].length;
+        if c.cubic[k as usize] {
+            // kf = w^2/12: across 2 L (w^2/12) / w = L w / 6; along 2 w (w^2/12) / L = w^3 / (6 L).
+            [
+                (l * w / 6.0, l / 6.0),
+                (w * w * w / (6.0 * l), w * w / (2.0 * l)),
+            ]
+        } else {
+            let (w0, kf) = (fm.law[k as usize].aperture, c.permeability[k as usize]);
+            [(2.0 * l * kf / w0, 0.0), (2.0 * w0 * kf / l, 0.0)]
+        }
+    }
+
+    /// Transmissibility of DFM connection `k` with the apertures `ap(cell) = (w, dw/dopening)`,
+    /// and its derivatives with respect to the mean openings of the fracture cells it depends on.
+    pub fn connection_transmissibility(
+        &self,
+        k: u32,
+        ap: &dyn Fn(u32) -> (f64, f64),
+    ) -> (f64, Vec<(u32, f64)>) {
+        let fr = self
+            .flow
+            .as_ref()
+            .and_then(|f| f.fractures.as_ref())
+            .expect("fractures");
+        let c = &fr.dfm.connections[k as usize];
+        let law = self
+            .fmech
+            .as_ref()
+            .and_then(|fm| fm.coupling.as_ref().map(|cp| (fm, cp)))
+            .and_then(|(fm, cp)| cp.connections[k as usize].as_ref().map(|l| (fm, l)));
+        let Some((fm, law)) = law else {
+            return (c.transmissibility, Vec::new());
+        };
+        match law {
+            ConnLaw::MatrixFracture { inv_alpha_matrix } => {
+                let (w, dw) = ap(c.b);
+                let (a, da) = self.fracture_alphas(fm, c.b, w)[0];
+                let t = 1.0 / (inv_alpha_matrix + 1.0 / a);
+                (t, vec![(c.b, t * t / (a * a) * da * dw)])
+            }
+            ConnLaw::FractureFracture { group } => {
+                let al: Vec<(f64, f64)> = group
+                    .iter()
+                    .map(|&g| {
+                        let (w, dw) = ap(g);
+                        let (a, da) = self.fracture_alphas(fm, g, w)[1];
+                        (a, da * dw)
+                    })
+                    .collect();
+                let sum: f64 = al.iter().map(|a| a.0).sum();
+                let pos = |cell: u32| group.iter().position(|&g| g == cell).expect("in group");
+                let (aa, ab) = (al[pos(c.a)].0, al[pos(c.b)].0);
+                let t = aa * ab / sum;
+                let d = group
+                    .iter()
+                    .zip(&al)
+                    .map(|(&g, &(_, da))| {
+                        let mut dt = -t / sum;
+                        if g == c.a {
+                            dt += ab / sum;
+                        }
+                        if g == c.b {
+                            dt += aa / sum;
+                        }
+                        (g, dt * da)
+                    })
+                    .collect();
+                (t, d)
+            }
+        }
+    }
+
+    /// [`System::connection_transmissibility`] at the state `x`.
+    fn conn_transmissibility(&self, k: u32, x: &[f64]) -> (f64, Vec<(u32, f64)>) {
+        self.connection_transmissibility(k, &|c| self.aperture(c, x))
+    }
+
+    /// Half-transmissibility of a prescribed-pressure fracture end of cell `fc` (given `alpha0` at
+    /// w0) at `x`, and its derivative with respect to the cell's mean opening.
+    fn boundary_alpha(&self, fc: u32, alpha0: f64, x: &[f64]) -> (f64, f64) {
+        match &self.fmech {
+            Some(fm) if fm.coupling.as_ref().is_some_and(|c| c.cubic[fc as usize]) => {
+                let (w, dw) = self.aperture(fc, x);
+                let (a, da) = self.fracture_alphas(fm, fc, w)[1];
+                (a, da * dw)
+            }
+            _ => (alpha0, 0.0),
+        }
+    }
+
+    /// Volume change `L (w - w^n)` of fracture cell `k` (0 without it) and `L`.
+    fn volume_change(&self, k: u32, x: &[f64], x_old: &[f64]) -> (f64, f64) {
+        match &self.fmech {
+            Some(fm)
+                if fm
+                    .coupling
+                    .as_ref()
+                    .is_some_and(|c| c.volume_change[k as usize]) =>
+            {
+                let g = &fm.geometry[k as usize];
+                let dw = interface::mean_opening(&self.face_values(fm, k, x), g)
+                    - interface::mean_opening(&self.face_values(fm, k, x_old), g);
+                (g.length * dw, g.length)
+            }
+            _ => (0.0, 0.0),
+        }
+    }
+
+    /// The u columns of the fracture mass balance: volume change and aperture-dependent
+    /// transmissibilities (`L_f` and the derivative of `T(w)`).
+    fn aperture_jacobian(&self, x: &[f64], step: StepInfo, sink: &mut dyn MatSink) {
+        use crate::physics::flow::dfm::ConnKind;
+        let (Some(fm), Some(f)) = (&self.fmech, &self.flow) else {
+            return;
+        };
+        let (Some(cp), Some(fr)) = (&fm.coupling, &f.fractures) else {
+            return;
+        };
+        let sc = f.row_scale;
+        let grad_cols = |g: u32, scale: f64| {
+            let gr = interface::mean_opening_gradient(&fm.geometry[g as usize]);
+            (self.face_rows(fm, g), gr.map(|v| v * scale))
+        };
+        for &k in &self.fracture_cells {
+            if cp.volume_change[k as usize] {
+                let (cols, vals) = grad_cols(k, sc * fm.geometry[k as usize].length);
+                sink.add(&[self.dofs.pf(k)], &cols, &vals);
+            }
+        }
+        let dt = step.dt;
+        for &k in &self.fracture_connections {
+            let (_, derivs) = self.conn_transmissibility(k, x);
+            let c = &fr.dfm.connections[k as usize];
+            let (pa, xa, ga) = match c.kind {
+                ConnKind::MatrixFracture => (
+                    self.p_value(c.a, x),
+                    f.tpfa.cell_centres[c.a as usize],
+                    self.dofs.p(c.a),
+                ),
+                ConnKind::FractureFracture => (
+                    self.pf_value(c.a, x),
+                    fr.dfm.fracture_centres[c.a as usize],
+                    self.dofs.pf(c.a),
+                ),
+            };
+            let gb = self.dofs.pf(c.b);
+            // Flux per unit transmissibility (inserted even when zero: a fixed pattern).
+            let unit = crate::physics::flow::face_flux(
+                1.0,
+                f.mobility,
+                pa,
+                self.pf_value(c.b, x),
+                f.fluid_density,
+                f.gravity,
+                xa,
+                fr.dfm.fracture_centres[c.b as usize],
+            )
+            .map(|r| r.0)
+            .unwrap_or(0.0);
+            for (g, dt_dw) in derivs {
+                let (cols, vals) = grad_cols(g, sc * dt * unit * dt_dw);
+                sink.add(&[ga], &cols, &vals);
+                sink.add(&[gb], &cols, &vals.map(|v| -v));
+            }
+        }
+        for &k in &self.fracture_boundary {
+            let (fc, alpha0, pb, xe) = fr.boundary[k as usize];
+            let (_, da) = self.boundary_alpha(fc, alpha0, x);
+            if !cp.cubic[fc as usize] {
+                continue;
+            }
+            let unit = crate::physics::flow::boundary_pressure_flux(
+                1.0,
+                f.mobility,
+                self.pf_value(fc, x),
+                pb,
+                f.fluid_density,
+                f.gravity,
+                fr.dfm.fracture_centres[fc as usize],
+                xe,
+            )
+            .map(|r| r.0)
+            .unwrap_or(0.0);
+            let (cols, vals) = grad_cols(fc, sc * dt * unit * da);
+            sink.add(&[self.dofs.pf(fc)], &cols, &vals);
         }
     }
 }
@@ -1051,7 +1440,7 @@ mod tests {
             for dt in [0.0, 10.0] {
                 let step = StepInfo { dt, time: 1.0 + dt };
                 let mut jac = DenseSink::new_matrix(n);
-                sys.jacobian(step, &mut jac);
+                sys.jacobian(&x0, step, &mut jac);
                 let res = |x: &[f64]| {
                     let mut r = DenseSink::new_vector(n);
                     sys.residual(x, &xold, step, &mut r).unwrap();

@@ -336,7 +336,52 @@ pub(crate) fn fractures(
                 "set `storage = false`, or set `flow = true` under [physics]",
             ));
         }
+        let pressure = match f.pressure {
+            None => None,
+            Some(p) if !p.is_finite() => {
+                return Err(ctx.invalid(
+                    &format!("{key}.pressure"),
+                    format!("must be a finite number, got {}", num(p)),
+                    "give the fluid pressure on the fracture faces in Pa, e.g. 1.0e6",
+                ))
+            }
+            Some(_) if physics.flow => {
+                return Err(ctx.invalid(
+                    &format!("{key}.pressure"),
+                    "is set but physics.flow is true, so the fracture pressure is an unknown",
+                    "remove `pressure` (prescribe pressures with [[boundary]] or wells), or set `flow = false` under [physics]",
+                ))
+            }
+            Some(_) if !physics.mechanics => {
+                return Err(ctx.invalid(
+                    &format!("{key}.pressure"),
+                    "is set but physics.mechanics is false, so nothing feels it",
+                    "remove `pressure`, or set `mechanics = true` under [physics]",
+                ))
+            }
+            Some(p) => Some(p),
+        };
+        let contact_stiffness = range(
+            ctx,
+            &format!("{key}.contact_stiffness"),
+            f.contact_stiffness.unwrap_or(0.0),
+            0.0,
+            f64::MAX,
+            "is not a finite number >= 0",
+            "give a contact penalty stiffness kc >= 0 in Pa/m, e.g. 100 E / h (0 = no contact, the default)",
+        )?;
+        let volume_change = f.volume_change.unwrap_or(false);
+        if volume_change && !(physics.flow && physics.mechanics) {
+            return Err(ctx.invalid(
+                &format!("{key}.volume_change"),
+                "is true but the scene is not coupled (it needs physics.mechanics and physics.flow)",
+                "set `volume_change = false`, or set `mechanics = true` and `flow = true` under [physics]",
+            ));
+        }
         out.push(Fracture {
+            pressure,
+            contact_stiffness,
+            volume_change,
             name: f.name,
             points: f.points,
             aperture,

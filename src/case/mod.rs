@@ -251,6 +251,16 @@ pub struct Fracture {
     pub biot_coefficient: f64,
     /// Whether the fracture storage `w c_f (p - p^n)` is included (default false; needs flow).
     pub storage: bool,
+    /// Fluid pressure (Pa) acting on the faces in scenes without flow (the faces see
+    /// `b_f (pressure - flow.initial_pressure)`); `None` without it. Refused with flow (then the
+    /// pressure is the unknown pf).
+    pub pressure: Option<f64>,
+    /// Penalty stiffness kc (Pa/m) of the normal contact: faces that would interpenetrate
+    /// (`w0 + opening < 0`) are pushed apart with `kc (w0 + opening)`; 0 = no contact (default).
+    pub contact_stiffness: f64,
+    /// Whether the fracture mass balance includes the volume change `L (w - w^n)` (needs
+    /// mechanics and flow; default false, as in the report).
+    pub volume_change: bool,
 }
 
 impl Fracture {
@@ -368,6 +378,10 @@ pub enum ExactSolution {
     /// Flow only: the first fracture blocks the drop; exact inflow
     /// `dp / (mu (L / (k_m H) + a / (k_f H)))`; `errors.flux_rel`.
     FractureBarrierFlow,
+    /// Mechanics only: the first fracture is a straight crack of half-length a under the uniform
+    /// pressure `fracture.0.pressure` (Sneddon): opening `4 (1 - nu^2) p / E sqrt(a^2 - s^2)`;
+    /// `errors.opening_l2_rel` over the crack without the 10% of its length nearest each tip.
+    Sneddon,
 }
 
 impl ExactSolution {
@@ -381,6 +395,7 @@ impl ExactSolution {
         ExactSolution::PoroMmsQuadratic,
         ExactSolution::FractureParallelFlow,
         ExactSolution::FractureBarrierFlow,
+        ExactSolution::Sneddon,
     ];
 
     /// The name used in case files.
@@ -394,6 +409,7 @@ impl ExactSolution {
             ExactSolution::PoroMmsQuadratic => "poro-mms-quadratic",
             ExactSolution::FractureParallelFlow => "fracture-parallel-flow",
             ExactSolution::FractureBarrierFlow => "fracture-barrier-flow",
+            ExactSolution::Sneddon => "sneddon",
         }
     }
 

@@ -37,6 +37,9 @@ pub(crate) struct RawFracture {
     pub shear_stiffness: Option<f64>,
     pub biot_coefficient: Option<f64>,
     pub storage: Option<bool>,
+    pub pressure: Option<f64>,
+    pub contact_stiffness: Option<f64>,
+    pub volume_change: Option<bool>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -296,6 +296,15 @@ pub(crate) static FRACTURE: TableSchema = TableSchema {
             "1.0",
         ),
         f("storage", Kind::Bool, false, "a boolean", "false"),
+        f("pressure", Kind::Float, false, "a number (Pa)", "1.0e6"),
+        f(
+            "contact_stiffness",
+            Kind::Float,
+            false,
+            "a number (Pa/m)",
+            "1.0e13",
+        ),
+        f("volume_change", Kind::Bool, false, "a boolean", "false"),
     ],
 };
 

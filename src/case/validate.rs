@@ -225,6 +225,13 @@ pub(crate) fn convert(ctx: &Ctx, raw: RawCase, origin: &Path) -> Result<Case, Ca
                         "set `mechanics = false` and `flow = true` under [physics]",
                     ));
                 }
+                if solution == ExactSolution::Sneddon && (!physics.mechanics || physics.flow) {
+                    return Err(ctx.invalid(
+                        "exact.solution",
+                        "`sneddon` is a mechanics-only solution (the crack pressure is `fracture.0.pressure`)",
+                        "set `mechanics = true` and `flow = false` under [physics]",
+                    ));
+                }
                 if e.load.is_some() {
                     return Err(ctx.invalid(
                         "exact.load",

@@ -184,6 +184,11 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
                 t.insert("shear_stiffness".into(), V::Float(f.shear_stiffness));
                 t.insert("biot_coefficient".into(), V::Float(f.biot_coefficient));
                 t.insert("storage".into(), V::Boolean(f.storage));
+                if let Some(p) = f.pressure {
+                    t.insert("pressure".into(), V::Float(p));
+                }
+                t.insert("contact_stiffness".into(), V::Float(f.contact_stiffness));
+                t.insert("volume_change".into(), V::Boolean(f.volume_change));
                 V::Table(t)
             })
             .collect();

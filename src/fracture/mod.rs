@@ -514,4 +514,42 @@ pub fn cut_pieces(mesh: &Mesh, topo: &FractureTopology) -> Vec<Vec<CellId>> {
 }
 
 mod check;
+pub mod mechanics;
 pub use check::{check_invariants, check_on_segments};
+
+/// The mesh of the split displacement field: one point per node copy (at the node's position),
+/// triangles on copies ([`FractureTopology::corner_copy`]), boundary edges on the copies of the
+/// triangle they belong to. Part names are kept; interior lines and constraint edges are dropped
+/// (the fracture cells live in the topology). Triangle indices are unchanged, so cell-centred data
+/// (pressures, partitions) carry over; node-based data must be mapped with
+/// [`FractureTopology::copy_node`].
+pub fn split_mesh(mesh: &Mesh, topo: &FractureTopology) -> Mesh {
+    let points = topo
+        .copy_node
+        .iter()
+        .map(|&v| mesh.points[v as usize])
+        .collect();
+    let triangles = topo.corner_copy.clone();
+    let boundary_edges = mesh
+        .boundary_edges
+        .iter()
+        .map(|e| {
+            let t = &mesh.triangles[e.cell as usize];
+            let cc = &topo.corner_copy[e.cell as usize];
+            let copy = |v: NodeId| cc[local(t, v)];
+            crate::mesh::BoundaryEdge {
+                nodes: [copy(e.nodes[0]), copy(e.nodes[1])],
+                part: e.part,
+                cell: e.cell,
+            }
+        })
+        .collect();
+    Mesh {
+        points,
+        triangles,
+        boundary_edges,
+        part_names: mesh.part_names.clone(),
+        interior_lines: Vec::new(),
+        constraint_edges: Vec::new(),
+    }
+}

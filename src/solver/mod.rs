@@ -278,7 +278,7 @@ impl SnesCallbacks for Callbacks<'_> {
         Ok(())
     }
 
-    fn jacobian(&mut self, _x: &Vector, jac: &mut Mat) -> Result<(), CallbackError> {
+    fn jacobian(&mut self, x: &Vector, jac: &mut Mat) -> Result<(), CallbackError> {
         let (dt, time) = {
             let st = self.step.borrow();
             (st.dt, st.time)
@@ -289,8 +289,9 @@ impl SnesCallbacks for Callbacks<'_> {
         }
         let t0 = Instant::now();
         self.event_jacobian.begin().map_err(fatal)?;
+        let xl = self.gather.values(x).map_err(fatal)?;
         jac.zero_entries().map_err(fatal)?;
-        self.system.jacobian(StepInfo { dt, time }, jac);
+        self.system.jacobian(&xl, StepInfo { dt, time }, jac);
         for &(g, _) in &self.step.borrow().dirichlet {
             jac.add_values(&[g], &[g], &[1.0]).map_err(fatal)?;
         }
@@ -298,6 +299,7 @@ impl SnesCallbacks for Callbacks<'_> {
         if let Some((sp, coef)) = &mut self.schur_pre {
             sp.zero_entries().map_err(fatal)?;
             self.system.jacobian(
+                &xl,
                 StepInfo { dt, time },
                 &mut PSplitSink {
                     mat: sp,
