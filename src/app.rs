@@ -448,10 +448,8 @@ fn write_output(
     pvd: &mut Pvd,
 ) -> Result<(), AppError> {
     let nc = mesh.num_cells();
-    if !fs.p.is_empty() {
-        for l in lines {
-            write_line_sample(dir, case_name, index, t, mesh, fs, l)?;
-        }
+    for l in lines {
+        write_line_sample(dir, case_name, index, t, mesh, fs, l)?;
     }
     let rank_of: Vec<f64> = part.cell_owner.iter().map(|&o| o as f64).collect();
     let mut strain = Vec::new();
@@ -682,8 +680,10 @@ fn write_line_sample(
     fs: &Fieldset,
     line: &case::SampleLine,
 ) -> Result<(), AppError> {
+    use crate::output::plot::{line_plot, Series, Style};
     let n = line.points;
     let len = crate::geometry::length(line.from, line.to);
+    let (has_p, has_u) = (!fs.p.is_empty(), !fs.u.is_empty());
     let mut rows = Vec::with_capacity(n);
     for k in 0..n {
         let a = k as f64 / (n - 1) as f64;
@@ -692,34 +692,64 @@ fn write_line_sample(
             line.from[1] + a * (line.to[1] - line.from[1]),
         ];
         if let Some(c) = crate::physics::flow::locate_cell(mesh, x) {
-            rows.push(vec![a * len, x[0], x[1], fs.p[c as usize]]);
+            let mut row = vec![a * len, x[0], x[1]];
+            if has_p {
+                row.push(fs.p[c as usize]);
+            }
+            if has_u {
+                // P1 interpolation in the cell (on the split mesh: the copies of that side).
+                let xc = mesh.cell_coords(c);
+                let l = crate::geometry::barycentric(&xc, x).unwrap_or([1.0 / 3.0; 3]);
+                let t = mesh.triangles[c as usize];
+                for comp in 0..2 {
+                    row.push((0..3).map(|i| l[i] * fs.u[t[i] as usize][comp]).sum());
+                }
+            }
+            rows.push(row);
         }
     }
     let stem = format!("{case_name}_line_{}_{index:04}", line.name);
     let io = |e: std::io::Error| {
         AppError::Run(format!("cannot write {}: {e}", dir.join(&stem).display()))
     };
-    crate::output::csv::write_csv(
-        &dir.join(format!("{stem}.csv")),
-        &["s", "x", "y", "pressure"],
-        &rows,
-    )
-    .map_err(io)?;
-    let pts: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[3])).collect();
-    crate::output::plot::line_plot(
-        &dir.join(format!("{stem}.png")),
-        &format!("pressure along {} at t = {t:.4e} s", line.name),
-        "distance along the line (m)",
-        "pressure (Pa)",
-        &[crate::output::plot::Series::new(
-            "pressure",
-            pts,
-            crate::output::plot::Style::Line,
-        )],
-        false,
-        false,
-    )
-    .map_err(io)?;
+    let mut header = vec!["s", "x", "y"];
+    if has_p {
+        header.push("pressure");
+    }
+    if has_u {
+        header.extend(["ux", "uy"]);
+    }
+    crate::output::csv::write_csv(&dir.join(format!("{stem}.csv")), &header, &rows)
+        .map_err(io)?;
+    let column = |j: usize| -> Vec<(f64, f64)> { rows.iter().map(|r| (r[0], r[j])).collect() };
+    if has_p {
+        line_plot(
+            &dir.join(format!("{stem}.png")),
+            &format!("pressure along {} at t = {t:.4e} s", line.name),
+            "distance along the line (m)",
+            "pressure (Pa)",
+            &[Series::new("pressure", column(3), Style::Line)],
+            false,
+            false,
+        )
+        .map_err(io)?;
+    }
+    if has_u {
+        let j = if has_p { 4 } else { 3 };
+        line_plot(
+            &dir.join(format!("{stem}_displacement.png")),
+            &format!("displacement along {} at t = {t:.4e} s", line.name),
+            "distance along the line (m)",
+            "displacement (m)",
+            &[
+                Series::new("ux", column(j), Style::Line),
+                Series::new("uy", column(j + 1), Style::Line),
+            ],
+            false,
+            false,
+        )
+        .map_err(io)?;
+    }
     Ok(())
 }
 
@@ -1181,7 +1211,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             rank,
             &fracture_pairs,
         );
-        let sp = Mat::new_square(world, "fs_", p_count, 1, &dn, &on)?;
+        let sp = Mat::new_square(world, "fs_", dn.len(), 1, &dn, &on)?;
         schur_pre = Some(sp.share()?);
         callbacks.schur_pre = Some((sp, coef));
     }

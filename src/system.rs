@@ -809,7 +809,13 @@ impl System<'_> {
             } else {
                 fr.storage[k as usize] * (p - po)
             };
-            let r = r + self.volume_change(k, x, x_old).0;
+            // The volume change joins the storage; at the undrained step a fracture without storage
+            // keeps its pressure (pf = pf^n) and its opening is free.
+            let r = if dt == 0.0 && fr.storage[k as usize] == 0.0 {
+                r
+            } else {
+                r + self.volume_change(k, x, x_old).0
+            };
             sink.add(&[self.dofs.pf(k)], &[sc * r]);
         }
         if dt > 0.0 {
@@ -1126,7 +1132,8 @@ impl System<'_> {
             (self.face_rows(fm, g), gr.map(|v| v * scale))
         };
         for &k in &self.fracture_cells {
-            if cp.volume_change[k as usize] {
+            let undrained_fixed = step.dt == 0.0 && fr.storage[k as usize] == 0.0;
+            if cp.volume_change[k as usize] && !undrained_fixed {
                 let (cols, vals) = grad_cols(k, sc * fm.geometry[k as usize].length);
                 sink.add(&[self.dofs.pf(k)], &cols, &vals);
             }

@@ -212,3 +212,236 @@ pub fn build_split(
         faces,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dof::{DofMap, Fields};
+    use crate::partition::Partition;
+    use crate::system::{DenseSink, StepInfo, System};
+
+    /// A coupled scene with an X junction, a T junction, a fracture ending on the boundary and one
+    /// with an interior tip; cubic law, volume change, storage, springs, contact and gravity on.
+    const CASE: &str = r#"
+[physics]
+mechanics = true
+flow = true
+[domain]
+vertices = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+[domain.parts]
+bottom = [0]
+right = [1]
+top = [2]
+left = [3]
+[mesh]
+size = 0.3
+[material]
+young_modulus = 1.0e9
+poisson_ratio = 0.3
+porosity = 0.2
+permeability = 1.0e-13
+biot_coefficient = 0.9
+density = 2000.0
+[fluid]
+viscosity = 1.0e-3
+compressibility = 1.0e-9
+density = 1000.0
+[flow]
+gravity = true
+initial_pressure = 1.0e5
+[loads]
+gravity = [0.0, -9.81]
+[[fracture]]
+name = "a"
+points = [[0.1, 0.2], [0.9, 0.8]]
+aperture = 1.0e-4
+permeability = "cubic"
+normal_stiffness = 2.0e10
+shear_stiffness = 1.0e9
+biot_coefficient = 0.8
+contact_stiffness = 1.0e12
+volume_change = true
+storage = true
+[[fracture]]
+name = "b"
+points = [[0.2, 0.7], [0.8, 0.3]]
+aperture = 2.0e-4
+permeability = "cubic"
+normal_stiffness = 1.0e10
+volume_change = true
+[[fracture]]
+name = "c"
+points = [[0.7, 0.65], [0.7, 1.0]]
+aperture = 1.0e-4
+permeability = 1.0e-9
+normal_stiffness = 1.0e10
+[[boundary]]
+part = "bottom"
+ux = 0.0
+uy = 0.0
+[[boundary]]
+part = "left"
+ux = 0.0
+pressure = 2.0e5
+[[boundary]]
+part = "top"
+traction = [0.0, -1.0e5]
+pressure = 1.0e5
+[time]
+end = 1.0
+steps = 1
+"#;
+
+    /// The full coupled Jacobian (u, p, pf blocks) with the cubic law and contact against central
+    /// finite differences of the residual, each entry relative to the largest entry of its row
+    /// within its block.
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn coupled_fracture_jacobian_matches_finite_differences() {
+        let case = crate::case::from_str(CASE, "fd.toml", &[]).expect("case");
+        let mesh = crate::app::build_mesh(&case).expect("mesh");
+        let scene = crate::scene::build(&case, &mesh).expect("scene");
+        let (mut mech, flow, mut plates) = (scene.mech.unwrap(), scene.flow, scene.plates);
+        let mut split = build_split(&case, &mesh, &mut mech, &mut plates, flow.as_ref()).unwrap();
+        assert!(split.topo.junctions.len() >= 2, "X and T junctions");
+        let nc = mesh.num_cells();
+        let part = Partition::from_cell_owner(&split.mesh, 1, vec![0; nc]);
+        let mut flow = flow.unwrap();
+        let nf = split.faces.faces.len();
+        flow.fractures.as_mut().unwrap().owner = vec![0; nf];
+        split.faces.owner = vec![0; nf];
+        let dofs = DofMap::with_fractures(
+            &part,
+            Fields {
+                displacement: true,
+                pressure: true,
+            },
+            &[],
+            &vec![0; nf],
+        );
+        let sys = System::with_fracture_mechanics(
+            &split.mesh,
+            &dofs,
+            &part,
+            0,
+            Some(mech),
+            Some(flow),
+            Some(split.faces),
+        );
+        let n = dofs.global_size();
+        let (nu, np) = dofs.field_counts();
+        let field = |g: usize| {
+            if g < nu {
+                0
+            } else if g < nu + np {
+                1
+            } else {
+                2
+            }
+        };
+        let slots = sys.layout.global.clone();
+        // Displacements of the size of the aperture, so that some faces are in contact and some
+        // cubic-law apertures sit on their floor; pressures 1.2e5 Pa +- 300 Pa (larger differences
+        // make the matrix-fracture fluxes, hence the residual, so large that finite differences
+        // lose their digits to round-off).
+        let x0: Vec<f64> = slots
+            .iter()
+            .enumerate()
+            .map(|(i, &g)| {
+                let r = ((i * 7919) % 1000) as f64 / 500.0 - 1.0;
+                if field(g as usize) == 0 {
+                    1.5e-4 * r
+                } else {
+                    1.2e5 + 3e2 * r
+                }
+            })
+            .collect();
+        // The old state close to x0, so that the residual (hence the FD round-off) stays small.
+        let xold: Vec<f64> = x0
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v * (1.0 - 1e-6 * (i % 50) as f64))
+            .collect();
+        let dir = sys.mech.as_ref().unwrap().dirichlet.clone();
+        let mut is_dir = vec![false; n];
+        for v in 0..split.mesh.num_nodes() as u32 {
+            for c in 0..2 {
+                if dir[2 * v as usize + c].is_some() {
+                    is_dir[dofs.u(v, c) as usize] = true;
+                }
+            }
+        }
+        let mut contact = 0;
+        let fm = sys.fmech.as_ref().unwrap();
+        for (k, f) in fm.faces.iter().enumerate() {
+            for e in 0..2 {
+                let slot = |v: u32, c: usize| {
+                    x0[slots.iter().position(|&g| g == dofs.u(v, c)).unwrap()]
+                };
+                let nrm = fm.geometry[k].normal;
+                let w = (0..2)
+                    .map(|c| (slot(f[0][e], c) - slot(f[1][e], c)) * nrm[c])
+                    .sum::<f64>();
+                if fm.law[k].contact > 0.0 && w + fm.law[k].aperture < 0.0 {
+                    contact += 1;
+                }
+            }
+        }
+        assert!(contact > 0, "the state exercises the contact penalty");
+        for dt in [0.0, 100.0] {
+            let step = StepInfo { dt, time: dt };
+            let mut jac = DenseSink::new_matrix(n);
+            sys.jacobian(&x0, step, &mut jac);
+            let res = |x: &[f64]| {
+                let mut r = DenseSink::new_vector(n);
+                sys.residual(x, &xold, step, &mut r).unwrap();
+                r.data
+            };
+            // Central differences with Richardson extrapolation, (4 D(h) - D(2h)) / 3: truncation
+            // O(h^4), so that h can be large enough to keep round-off small.
+            let mut fdj = vec![vec![0.0; n]; n];
+            for (s, &g) in slots.iter().enumerate() {
+                let g = g as usize;
+                let h = if field(g) == 0 { 1e-7 } else { 1.0 };
+                let d = |h: f64| {
+                    let mut xp = x0.clone();
+                    let mut xm = x0.clone();
+                    xp[s] += h;
+                    xm[s] -= h;
+                    let (rp, rm) = (res(&xp), res(&xm));
+                    (0..n)
+                        .map(|row| (rp[row] - rm[row]) / (2.0 * h))
+                        .collect::<Vec<f64>>()
+                };
+                let (d1, d2) = (d(h), d(2.0 * h));
+                for row in 0..n {
+                    if !(is_dir[row] || is_dir[g]) {
+                        fdj[row][g] = (4.0 * d1[row] - d2[row]) / 3.0;
+                    }
+                }
+            }
+            let mut worst = [[0.0f64; 3]; 3];
+            for r in 0..n {
+                for bc in 0..3 {
+                    let scale = (0..n)
+                        .filter(|&c| field(c) == bc)
+                        .map(|c| fdj[r][c].abs().max(jac.at(r, c).abs()))
+                        .fold(0.0, f64::max);
+                    for c in (0..n).filter(|&c| field(c) == bc) {
+                        let d = (jac.at(r, c) - fdj[r][c]).abs();
+                        if scale > 0.0 {
+                            let b = &mut worst[field(r)][bc];
+                            *b = b.max(d / scale);
+                        }
+                    }
+                }
+            }
+            println!("dt = {dt}: worst relative FD difference per block [u,p,pf]x[u,p,pf] = {worst:?}");
+            for (i, row) in worst.iter().enumerate() {
+                for (j, w) in row.iter().enumerate() {
+                    assert!(*w <= 1e-6, "dt = {dt}: block ({i},{j}) differs from FD by {w:e}");
+                }
+            }
+        }
+    }
+}

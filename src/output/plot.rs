@@ -105,7 +105,7 @@ fn usable(p: &(f64, f64), log_x: bool, log_y: bool) -> bool {
 }
 
 macro_rules! draw_chart {
-    ($root:expr, $title:expr, $xl:expr, $yl:expr, $series:expr, $xr:expr, $yr:expr, $lx:expr, $ly:expr) => {{
+    ($root:expr, $title:expr, $xl:expr, $yl:expr, $series:expr, $xr:expr, $yr:expr, $lx:expr, $ly:expr, $xspan:expr, $yspan:expr) => {{
         let mut chart = ChartBuilder::on($root)
             .caption($title, ("sans-serif", 28))
             .margin(20)
@@ -119,8 +119,8 @@ macro_rules! draw_chart {
             .y_desc($yl)
             .label_style(("sans-serif", 18))
             .axis_desc_style(("sans-serif", 22))
-            .x_label_formatter(&|v| fmt_tick(*v))
-            .y_label_formatter(&|v| fmt_tick(*v))
+            .x_label_formatter(&|v| fmt_tick(*v, $xspan))
+            .y_label_formatter(&|v| fmt_tick(*v, $yspan))
             .draw()
             .map_err(other)?;
         for (i, s) in $series.iter().enumerate() {
@@ -162,16 +162,30 @@ macro_rules! draw_chart {
     }};
 }
 
-fn fmt_tick(v: f64) -> String {
+/// A tick label with enough significant digits to tell ticks `span / 10` apart (linear axes;
+/// `span` = 0 for log axes).
+fn fmt_tick(v: f64, span: f64) -> String {
     let a = v.abs();
     if v == 0.0 {
-        "0".to_string()
-    } else if (1e-3..1e4).contains(&a) {
-        let s = format!("{v:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        s.to_string()
+        return "0".to_string();
+    }
+    // Digits after the leading one needed to resolve span/10 at this magnitude.
+    let extra = if span > 0.0 && span.is_finite() {
+        ((a / (0.1 * span)).log10().ceil().max(0.0) as usize).min(12)
     } else {
-        format!("{v:.1e}")
+        0
+    };
+    if (1e-3..1e4).contains(&a) && extra <= 4 {
+        let decimals = (extra as i32 - a.log10().floor() as i32).clamp(0, 8) as usize;
+        let s = format!("{v:.*}", decimals.max(if a < 1.0 { 4 } else { 0 }).min(8));
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        s
+    } else {
+        format!("{v:.*e}", extra.max(1))
     }
 }
 
@@ -208,7 +222,9 @@ pub fn render_rgb(
                     x0..x1,
                     y0..y1,
                     false,
-                    false
+                    false,
+                    x1 - x0,
+                    y1 - y0
                 )
             }
             (true, false) => draw_chart!(
@@ -220,7 +236,9 @@ pub fn render_rgb(
                 (x0..x1).log_scale(),
                 y0..y1,
                 true,
-                false
+                false,
+                0.0,
+                y1 - y0
             ),
             (false, true) => draw_chart!(
                 &root,
@@ -231,7 +249,9 @@ pub fn render_rgb(
                 x0..x1,
                 (y0..y1).log_scale(),
                 false,
-                true
+                true,
+                x1 - x0,
+                0.0
             ),
             (true, true) => draw_chart!(
                 &root,
@@ -242,7 +262,9 @@ pub fn render_rgb(
                 (x0..x1).log_scale(),
                 (y0..y1).log_scale(),
                 true,
-                true
+                true,
+                0.0,
+                0.0
             ),
         }
         root.present().map_err(other)?;
