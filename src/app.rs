@@ -719,8 +719,7 @@ fn write_line_sample(
     if has_u {
         header.extend(["ux", "uy"]);
     }
-    crate::output::csv::write_csv(&dir.join(format!("{stem}.csv")), &header, &rows)
-        .map_err(io)?;
+    crate::output::csv::write_csv(&dir.join(format!("{stem}.csv")), &header, &rows).map_err(io)?;
     let column = |j: usize| -> Vec<(f64, f64)> { rows.iter().map(|r| (r[0], r[j])).collect() };
     if has_p {
         line_plot(
@@ -897,6 +896,15 @@ fn fracture_face_pairs(
     out
 }
 
+/// SNES defaults of scenes with nonlinear physics (applied before the recipe, as defaults).
+const NEWTON_DEFAULTS: &str = "-snes_type newtonls
+-snes_linesearch_type bt
+-snes_rtol 1e-8
+-snes_atol 1e-50
+-snes_stol 1e-14
+-snes_max_it 25
+";
+
 /// The recipe a scene uses by default.
 fn default_recipe(mech: bool, flow: bool) -> &'static str {
     match (mech, flow) {
@@ -1067,6 +1075,11 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
 
     // PETSc objects.
     let recipe = default_recipe(mech_on, flow_on);
+    if nonlinear {
+        // Nonlinear physics (cubic law from the opening, contact): Newton with a backtracking line
+        // search instead of the recipes' single linear solve; the user's options still win.
+        Options::apply_defaults_text(NEWTON_DEFAULTS).map_err(|e| AppError::Run(e.to_string()))?;
+    }
     solver::apply_recipe(recipe).map_err(AppError::Run)?;
     let (lo, hi) = dofs.range(rank);
     let nlocal = hi - lo;

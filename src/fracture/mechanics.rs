@@ -282,11 +282,10 @@ uy = 0.0
 [[boundary]]
 part = "left"
 ux = 0.0
-pressure = 2.0e5
 [[boundary]]
 part = "top"
 traction = [0.0, -1.0e5]
-pressure = 1.0e5
+pressure = 110190.0
 [time]
 end = 1.0
 steps = 1
@@ -340,19 +339,32 @@ steps = 1
             }
         };
         let slots = sys.layout.global.clone();
+        // Hydrostatic base pressures (rho_f g y below 1.2e5 Pa at y = 0, as the top boundary value) so
+        // that the gravity-corrected
+        // differences, hence the fluxes and the residual, stay small: finite differences would
+        // otherwise lose their digits to round-off in rows with large matrix-fracture fluxes.
+        let mut base = std::collections::HashMap::new();
+        {
+            let f = sys.flow.as_ref().unwrap();
+            for c in 0..nc as u32 {
+                base.insert(dofs.p(c), f.tpfa.cell_centres[c as usize][1]);
+            }
+            let fr = f.fractures.as_ref().unwrap();
+            for k in 0..nf as u32 {
+                base.insert(dofs.pf(k), fr.dfm.fracture_centres[k as usize][1]);
+            }
+        }
         // Displacements of the size of the aperture, so that some faces are in contact and some
-        // cubic-law apertures sit on their floor; pressures 1.2e5 Pa +- 300 Pa (larger differences
-        // make the matrix-fracture fluxes, hence the residual, so large that finite differences
-        // lose their digits to round-off).
+        // cubic-law apertures sit on their floor; pressures hydrostatic +- 300 Pa.
         let x0: Vec<f64> = slots
             .iter()
             .enumerate()
             .map(|(i, &g)| {
-                let r = ((i * 7919) % 1000) as f64 / 500.0 - 1.0;
+                let r = ((i as f64 * 12.9898).sin() * 43758.5453).fract();
                 if field(g as usize) == 0 {
-                    1.5e-4 * r
+                    3e-4 * r
                 } else {
-                    1.2e5 + 3e2 * r
+                    1.2e5 - 1000.0 * 9.81 * base[&g] + 3e2 * r
                 }
             })
             .collect();
@@ -375,9 +387,8 @@ steps = 1
         let fm = sys.fmech.as_ref().unwrap();
         for (k, f) in fm.faces.iter().enumerate() {
             for e in 0..2 {
-                let slot = |v: u32, c: usize| {
-                    x0[slots.iter().position(|&g| g == dofs.u(v, c)).unwrap()]
-                };
+                let slot =
+                    |v: u32, c: usize| x0[slots.iter().position(|&g| g == dofs.u(v, c)).unwrap()];
                 let nrm = fm.geometry[k].normal;
                 let w = (0..2)
                     .map(|c| (slot(f[0][e], c) - slot(f[1][e], c)) * nrm[c])
@@ -387,6 +398,7 @@ steps = 1
                 }
             }
         }
+        println!("{contact} face ends in contact");
         assert!(contact > 0, "the state exercises the contact penalty");
         for dt in [0.0, 100.0] {
             let step = StepInfo { dt, time: dt };
@@ -436,10 +448,15 @@ steps = 1
                     }
                 }
             }
-            println!("dt = {dt}: worst relative FD difference per block [u,p,pf]x[u,p,pf] = {worst:?}");
+            println!(
+                "dt = {dt}: worst relative FD difference per block [u,p,pf]x[u,p,pf] = {worst:?}"
+            );
             for (i, row) in worst.iter().enumerate() {
                 for (j, w) in row.iter().enumerate() {
-                    assert!(*w <= 1e-6, "dt = {dt}: block ({i},{j}) differs from FD by {w:e}");
+                    assert!(
+                        *w <= 1e-6,
+                        "dt = {dt}: block ({i},{j}) differs from FD by {w:e}"
+                    );
                 }
             }
         }

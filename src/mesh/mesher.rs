@@ -801,10 +801,31 @@ pub fn mesh_polygon(spec: &MeshSpec) -> Result<Mesh, MeshError> {
         .map(|&(a, b)| (li(a, &mut cls), li(b, &mut cls)))
         .collect();
     let num_loaded = vertices.len();
-    let mut conflicts = Vec::new();
-    let mut cdt = std::panic::catch_unwind(AssertUnwindSafe(|| {
-        Cdt::try_bulk_load_cdt(vertices, edges, |e| conflicts.push(e))
-    }))
+    // Incremental insertion, not spade's bulk loader: the bulk loader re-inserts the vertices and
+    // edges it skipped in the iteration order of a std HashSet (randomly seeded), so the same input
+    // gave different meshes from run to run, and on different ranks.
+    let mut conflicts: Vec<[usize; 2]> = Vec::new();
+    let mut cdt = std::panic::catch_unwind(AssertUnwindSafe(
+        || -> Result<Cdt, spade::InsertionError> {
+            let mut cdt = Cdt::new();
+            let mut handles = Vec::with_capacity(vertices.len());
+            for v in vertices {
+                handles.push(cdt.insert(v)?);
+            }
+            for e in &edges {
+                let (a, b) = (handles[e[0]], handles[e[1]]);
+                if a == b {
+                    continue;
+                }
+                if cdt.can_add_constraint(a, b) {
+                    cdt.add_constraint(a, b);
+                } else {
+                    conflicts.push(*e);
+                }
+            }
+            Ok(cdt)
+        },
+    ))
     .map_err(|_| MeshError::Triangulation("spade panicked while loading the constraints".into()))?
     .map_err(tri_err)?;
     if cdt.num_vertices() != num_loaded {
