@@ -108,8 +108,15 @@ pub fn build_mesh(case: &Case) -> Result<Mesh, AppError> {
             mesh::mesher::mesh_polygon(&spec)
                 .map_err(|e| AppError::Input(format!("{src}: [domain]/[mesh]: {e}")))?
         }
-        Geometry::MeshFile(path) => mesh::gmsh::read_msh(path)
-            .map_err(|e| AppError::Input(format!("{src}: mesh.file: {e}")))?,
+        Geometry::MeshFile(path) => {
+            let mut m = mesh::gmsh::read_msh(path)
+                .map_err(|e| AppError::Input(format!("{src}: mesh.file: {e}")))?;
+            let names: Vec<&str> = case.fractures.iter().map(|f| f.name.as_str()).collect();
+            mesh::gmsh::fractures_from_curves(&mut m, &names).map_err(|e| {
+                AppError::Input(format!("{src}: mesh.file `{}`: {e}", path.display()))
+            })?;
+            m
+        }
     };
     case.check_parts(&mesh.part_names)
         .map_err(|e| AppError::Input(e.to_string()))?;

@@ -398,18 +398,8 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
             // A well on a fracture edge is a source in that fracture cell (the cells follow
             // mesh.constraint_edges, so the edge index is the fracture cell index).
             if let Some(e) = on_constraint_edge(mesh, w.point) {
-                match w.control {
-                    WellControl::Rate(q) => {
-                        fracture_wells.push((e as u32, q));
-                        continue;
-                    }
-                    WellControl::BottomHolePressure { .. } => {
-                        return Err(format!(
-                            "{src}: well.{wi} (`{}`) at {:?} lies on a fracture; only rate-controlled wells can sit in fracture cells for now: use `rate`, or move the point off the fracture",
-                            w.name, w.point
-                        ))
-                    }
-                }
+                fracture_wells.push((wi, e));
+                continue;
             }
             let kind = match w.control {
                 WellControl::Rate(q) => WellKind::Rate(q),
@@ -499,11 +489,12 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
                     }
                 }
             }
+            let wells = fracture_well_kinds(case, mesh, &dfm, &seg_frac, &fracture_wells)?;
             Some(FractureFlow {
                 dfm,
                 storage,
                 boundary,
-                wells: std::mem::take(&mut fracture_wells),
+                wells,
                 owner: Vec::new(),
             })
         };
@@ -560,17 +551,56 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
 }
 
 /// For each fracture segment (in the order the mesher receives them), the index of its fracture.
+/// A fracture without points (a Gmsh physical curve) counts as one segment: its mesh edges carry
+/// the fracture index ([`crate::mesh::gmsh::fractures_from_curves`]).
 pub fn segment_fractures(case: &Case) -> Vec<usize> {
     case.fractures
         .iter()
         .enumerate()
-        .flat_map(|(i, f)| std::iter::repeat(i).take(f.segments().len()))
+        .flat_map(|(i, f)| std::iter::repeat(i).take(f.segments().len().max(1)))
         .collect()
 }
 
 /// The fracture segments of a case, in order (the mesher's `extra_segments`).
 pub fn fracture_segments(case: &Case) -> Vec<[[f64; 2]; 2]> {
     case.fractures.iter().flat_map(|f| f.segments()).collect()
+}
+
+/// The controls of the wells in fracture cells (`(well index, fracture cell)`), a bottom-hole
+/// pressure with the fracture well index of [`fl::wells::fracture_well_index`].
+fn fracture_well_kinds(
+    case: &Case,
+    mesh: &Mesh,
+    dfm: &fl::dfm::Dfm,
+    seg_frac: &[usize],
+    wells: &[(usize, usize)],
+) -> Result<Vec<(u32, WellKind)>, String> {
+    let src = case.source.display();
+    let mut out = Vec::with_capacity(wells.len());
+    for &(wi, e) in wells {
+        let w = &case.wells[wi];
+        let kind = match w.control {
+            WellControl::Rate(q) => WellKind::Rate(q),
+            WellControl::BottomHolePressure { pressure, radius } => {
+                let fr = &case.fractures[seg_frac[mesh.constraint_edges[e].1 as usize]];
+                let index = fl::wells::fracture_well_index(
+                    fr.permeability.value(fr.aperture),
+                    fr.aperture,
+                    dfm.fracture_length[e],
+                    radius,
+                )
+                .map_err(|err| {
+                    format!(
+                        "{src}: well.{wi} (`{}`) in fracture `{}`: {err}",
+                        w.name, fr.name
+                    )
+                })?;
+                WellKind::Pressure { pressure, index }
+            }
+        };
+        out.push((e as u32, kind));
+    }
+    Ok(out)
 }
 
 /// The index of the constraint (fracture) edge on which `x` lies, if any (within 1e-9 of its length).

@@ -116,8 +116,9 @@ pub struct FractureFlow {
     pub storage: Vec<f64>,
     /// Prescribed-pressure fracture ends: (fracture cell, alpha (m^2), boundary pressure (Pa), end point).
     pub boundary: Vec<(u32, f64, f64, [f64; 2])>,
-    /// Rate-controlled wells in fracture cells: (fracture cell, rate m^2/s, + = injection).
-    pub wells: Vec<(u32, f64)>,
+    /// Wells in fracture cells: (fracture cell, control). `WellKind::Pressure` carries the fracture
+    /// well index of `physics::flow::wells::fracture_well_index` (m^2).
+    pub wells: Vec<(u32, WellKind)>,
     /// Owning rank of each fracture cell.
     pub owner: Vec<u32>,
 }
@@ -742,10 +743,24 @@ impl System<'_> {
                 .map_err(dom)?;
                 sink.add(&[ga, gb], &[sc * dt * flux, -sc * dt * flux]);
             }
-            for &(fc, q) in &fr.wells {
+            for &(fc, kind) in &fr.wells {
                 let g = self.dofs.pf(fc);
                 if g >= self.range.0 as i32 && g < self.range.1 as i32 {
-                    let r = crate::physics::flow::rate_well_flux(q).map_err(dom)?;
+                    let r = match kind {
+                        WellKind::Rate(q) => {
+                            crate::physics::flow::rate_well_flux(q).map_err(dom)?
+                        }
+                        WellKind::Pressure { pressure, index } => {
+                            crate::physics::flow::bhp_well_flux(
+                                index,
+                                f.mobility,
+                                self.pf_value(fc, x),
+                                pressure,
+                            )
+                            .map_err(dom)?
+                            .0
+                        }
+                    };
                     sink.add(&[g], &[sc * dt * r]);
                 }
             }
@@ -798,6 +813,14 @@ impl System<'_> {
             let (fc, alpha, _, _) = fr.boundary[k as usize];
             let g = self.dofs.pf(fc);
             sink.add(&[g], &[g], &[sc * dt * f.mobility * alpha]);
+        }
+        for &(fc, kind) in &fr.wells {
+            let g = self.dofs.pf(fc);
+            if let (WellKind::Pressure { index, .. }, true) =
+                (kind, g >= self.range.0 as i32 && g < self.range.1 as i32)
+            {
+                sink.add(&[g], &[g], &[sc * dt * f.mobility * index]);
+            }
         }
     }
 }
@@ -963,7 +986,16 @@ mod tests {
                 tpfa.faces = dfm.matrix_faces.clone();
                 FractureFlow {
                     dfm,
-                    wells: vec![(0, 1e-7)],
+                    wells: vec![
+                        (0, WellKind::Rate(1e-7)),
+                        (
+                            0,
+                            WellKind::Pressure {
+                                pressure: 2.5e5,
+                                index: 7e-10,
+                            },
+                        ),
+                    ],
                     storage: vec![1e-12],
                     boundary: vec![(0, 2e-9, 1.5e5, mesh.points[1])],
                     owner: vec![0],

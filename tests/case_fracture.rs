@@ -375,17 +375,35 @@ fn storage_needs_flow() {
     err(&text, &["fracture.0.storage=true"], "fracture.0.storage");
 }
 
+/// With mesh.file a fracture names a physical curve of the file: no `points` (they are an error),
+/// the properties as usual; the curve itself is matched when the mesh is read.
 #[test]
-fn not_with_a_mesh_file() {
-    let text = format!(
-        "{}\n{SEGMENT}",
-        BASE.replace(
-            "[domain]\nvertices = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]\n[domain.parts]\nbottom = [0]\ntop = [2]\n[mesh]\nsize = 0.1\n",
-            "[mesh]\nfile = \"block.msh\"\n",
-        )
+fn with_a_mesh_file_a_fracture_names_a_curve() {
+    let base = BASE.replace(
+        "[domain]\nvertices = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]\n[domain.parts]\nbottom = [0]\ntop = [2]\n[mesh]\nsize = 0.1\n",
+        "[mesh]\nfile = \"block.msh\"\n",
     );
-    let msg = err(&text, &[], "fracture.0");
-    assert!(msg.contains("physical curves"), "{msg}");
+    assert_ne!(base, BASE);
+    let msg = err(&format!("{base}\n{SEGMENT}"), &[], "fracture.0.points");
+    assert!(msg.contains("physical curve"), "{msg}");
+    let curve = "[[fracture]]\nname = \"f1\"\naperture = 1.0e-4\npermeability = 1.0e-8\n";
+    let c = ok(&format!("{base}\n{curve}"), &[]);
+    assert_eq!(c.fractures.len(), 1);
+    assert!(c.fractures[0].points.is_empty());
+    assert_eq!(c.fractures[0].aperture, 1.0e-4);
+    // Written back without points, it loads to the same case.
+    let again = ok(&c.to_toml_string(), &[]);
+    assert_eq!(again.fractures, c.fractures);
+    // Names stay unique, properties are checked.
+    err(&format!("{base}\n{curve}\n{curve}"), &[], "fracture.1.name");
+    err(
+        &format!("{base}\n{curve}"),
+        &["fracture.0.aperture=-1"],
+        "fracture.0.aperture",
+    );
+    // With a [domain], points stay required.
+    let msg = err(&with(curve), &[], "fracture.0.points");
+    assert!(msg.contains("missing required key"), "{msg}");
 }
 
 #[test]

@@ -157,13 +157,7 @@ pub(crate) fn fractures(
     }
     let vertices = match geometry {
         Geometry::Polygon { vertices, .. } => vertices.as_slice(),
-        Geometry::MeshFile(_) => {
-            return Err(ctx.invalid(
-                "fracture.0",
-                "[[fracture]] entries need a [domain] polygon; with mesh.file the fractures must be physical curves of the Gmsh file, not [[fracture]] keys",
-                "remove the [[fracture]] entries, or describe the domain with [domain] instead of mesh.file",
-            ))
-        }
+        Geometry::MeshFile(_) => return curve_fractures(ctx, raw, physics),
     };
     // Length scale: the domain's bounding-box diagonal.
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -187,7 +181,14 @@ pub(crate) fn fractures(
             out.iter().map(|o| o.name.as_str()),
             "\"f1\"",
         )?;
-        let n = f.points.len();
+        let Some(points) = f.points.clone() else {
+            return Err(CaseError::Missing {
+                location: ctx.at(&key),
+                key: pkey,
+                fix: "add `points = [[0.2, 0.5], [0.8, 0.5]]` under [[fracture]] (with a [domain] polygon a fracture is a segment or polyline; only with mesh.file may it be a physical curve of the mesh file)".into(),
+            });
+        };
+        let n = points.len();
         if n < 2 {
             return Err(ctx.invalid(
                 &pkey,
@@ -198,7 +199,7 @@ pub(crate) fn fractures(
                 "give a segment [[x0, y0], [x1, y1]] or a polyline of 2 or more points (m)",
             ));
         }
-        for (k, p) in f.points.iter().enumerate() {
+        for (k, p) in points.iter().enumerate() {
             for (c, x) in p.iter().enumerate() {
                 if !x.is_finite() {
                     return Err(ctx.invalid(
@@ -210,14 +211,14 @@ pub(crate) fn fractures(
             }
         }
         for k in 1..n {
-            if dist(f.points[k - 1], f.points[k]) <= tol {
+            if dist(points[k - 1], points[k]) <= tol {
                 return Err(ctx.invalid(
                     &format!("{pkey}.{k}"),
                     format!(
                         "point {k} {} equals point {} {}, so segment {} has zero length",
-                        pt(f.points[k]),
+                        pt(points[k]),
                         k - 1,
-                        pt(f.points[k - 1]),
+                        pt(points[k - 1]),
                         k - 1
                     ),
                     "remove the repeated point",
@@ -225,7 +226,7 @@ pub(crate) fn fractures(
             }
         }
         // Inside the domain (or on its boundary).
-        let places: Vec<Where> = f.points.iter().map(|&p| locate(p, vertices, tol)).collect();
+        let places: Vec<Where> = points.iter().map(|&p| locate(p, vertices, tol)).collect();
         if places.iter().all(|w| *w == Where::Outside) {
             return Err(ctx.invalid(
                 &pkey,
@@ -241,14 +242,14 @@ pub(crate) fn fractures(
                 &format!("{pkey}.{k}"),
                 format!(
                     "point {k} {} of fracture `{}` is outside the [domain] polygon",
-                    pt(f.points[k]),
+                    pt(points[k]),
                     one_line(f.name.clone())
                 ),
                 "move it inside the domain or onto its boundary",
             ));
         }
         for k in 1..n {
-            let (a, b) = (f.points[k - 1], f.points[k]);
+            let (a, b) = (points[k - 1], points[k]);
             let ts = boundary_params(a, b, vertices, tol);
             for w in ts.windows(2) {
                 let m = lerp(a, b, 0.5 * (w[0] + w[1]));
@@ -271,81 +272,7 @@ pub(crate) fn fractures(
                 ));
             }
         }
-        // Properties.
-        let aperture = f.aperture;
-        if !(aperture.is_finite() && aperture > 0.0) {
-            return Err(ctx.invalid(
-                &format!("{key}.aperture"),
-                format!("must be a positive finite number, got {}", num(aperture)),
-                "give the initial hydraulic aperture w0 > 0 in m, e.g. 1.0e-4",
-            ));
-        }
-        let kkey = format!("{key}.permeability");
-        let permeability = match f.permeability {
-            None => FracturePermeability::CubicLaw,
-            Some(RawValue::Number(k)) if k.is_finite() && k > 0.0 => FracturePermeability::Given(k),
-            Some(RawValue::Number(k)) => {
-                return Err(ctx.invalid(
-                    &kkey,
-                    format!("must be a positive finite number, got {}", num(k)),
-                    "give a permeability > 0 in m^2, e.g. 1.0e-8, or \"cubic\" for w^2/12",
-                ))
-            }
-            Some(RawValue::Text(s)) if s == "cubic" => FracturePermeability::CubicLaw,
-            Some(RawValue::Text(s)) => {
-                return Err(ctx.invalid(
-                    &kkey,
-                    format!("the string {:?} is not a permeability", one_line(s)),
-                    "give a number (m^2) or \"cubic\" (the cubic law w^2/12)",
-                ))
-            }
-        };
-        let normal_stiffness = range(
-            ctx,
-            &format!("{key}.normal_stiffness"),
-            f.normal_stiffness.unwrap_or(0.0),
-            0.0,
-            f64::MAX,
-            "is not a finite number >= 0",
-            "give a normal stiffness kn >= 0 in Pa/m, e.g. 1.0e10 (0 = no resistance to opening)",
-        )?;
-        let shear_stiffness = range(
-            ctx,
-            &format!("{key}.shear_stiffness"),
-            f.shear_stiffness.unwrap_or(0.0),
-            0.0,
-            f64::MAX,
-            "is not a finite number >= 0",
-            "give a shear stiffness ks >= 0 in Pa/m (0 = free slip, the default)",
-        )?;
-        let biot_coefficient = range(
-            ctx,
-            &format!("{key}.biot_coefficient"),
-            f.biot_coefficient
-                .unwrap_or(DEFAULT_FRACTURE_BIOT_COEFFICIENT),
-            0.0,
-            1.0,
-            "is out of range [0, 1]",
-            "give a fracture Biot coefficient b_f in [0, 1], e.g. 1.0 (the default; 0 = pressure does not load the faces)",
-        )?;
-        let storage = f.storage.unwrap_or(false);
-        if storage && !physics.flow {
-            return Err(ctx.invalid(
-                &format!("{key}.storage"),
-                "is true but physics.flow is false, so there is no fracture storage",
-                "set `storage = false`, or set `flow = true` under [physics]",
-            ));
-        }
-        out.push(Fracture {
-            name: f.name,
-            points: f.points,
-            aperture,
-            permeability,
-            normal_stiffness,
-            shear_stiffness,
-            biot_coefficient,
-            storage,
-        });
+        out.push(properties(ctx, &key, f, points, physics)?);
     }
 
     // Collinear overlaps, between fractures and within one polyline.
@@ -387,4 +314,120 @@ pub(crate) fn fractures(
         }
     }
     Ok(out)
+}
+
+/// Fractures of a `mesh.file` case: each `[[fracture]]` names a physical curve of the mesh file
+/// by its `name` and has no `points`; the curve is matched when the mesh is read
+/// ([`crate::mesh::gmsh::fractures_from_curves`]).
+fn curve_fractures(
+    ctx: &Ctx,
+    raw: Vec<RawFracture>,
+    physics: Physics,
+) -> Result<Vec<Fracture>, CaseError> {
+    let mut out: Vec<Fracture> = Vec::with_capacity(raw.len());
+    for (i, f) in raw.into_iter().enumerate() {
+        let key = format!("fracture.{i}");
+        super::validate::unique_name(
+            ctx,
+            "fracture",
+            i,
+            &f.name,
+            out.iter().map(|o| o.name.as_str()),
+            "\"f1\"",
+        )?;
+        if f.points.is_some() {
+            return Err(ctx.invalid(
+                &format!("{key}.points"),
+                "is given, but with mesh.file a fracture is the physical curve of the mesh file named by the fracture's `name` (the mesh already follows it)",
+                "remove `points` and set `name` to the name of the Gmsh physical curve (Physical Curve(\"name\") = {...};), or describe the domain with [domain] instead of mesh.file",
+            ));
+        }
+        out.push(properties(ctx, &key, f, Vec::new(), physics)?);
+    }
+    Ok(out)
+}
+
+/// The properties of fracture `key` (aperture, permeability, stiffnesses, Biot coefficient,
+/// storage), checked, with its points (empty for a physical curve of a mesh file).
+fn properties(
+    ctx: &Ctx,
+    key: &str,
+    f: RawFracture,
+    points: Vec<P>,
+    physics: Physics,
+) -> Result<Fracture, CaseError> {
+    let aperture = f.aperture;
+    if !(aperture.is_finite() && aperture > 0.0) {
+        return Err(ctx.invalid(
+            &format!("{key}.aperture"),
+            format!("must be a positive finite number, got {}", num(aperture)),
+            "give the initial hydraulic aperture w0 > 0 in m, e.g. 1.0e-4",
+        ));
+    }
+    let kkey = format!("{key}.permeability");
+    let permeability = match f.permeability {
+        None => FracturePermeability::CubicLaw,
+        Some(RawValue::Number(k)) if k.is_finite() && k > 0.0 => FracturePermeability::Given(k),
+        Some(RawValue::Number(k)) => {
+            return Err(ctx.invalid(
+                &kkey,
+                format!("must be a positive finite number, got {}", num(k)),
+                "give a permeability > 0 in m^2, e.g. 1.0e-8, or \"cubic\" for w^2/12",
+            ))
+        }
+        Some(RawValue::Text(s)) if s == "cubic" => FracturePermeability::CubicLaw,
+        Some(RawValue::Text(s)) => {
+            return Err(ctx.invalid(
+                &kkey,
+                format!("the string {:?} is not a permeability", one_line(s)),
+                "give a number (m^2) or \"cubic\" (the cubic law w^2/12)",
+            ))
+        }
+    };
+    let normal_stiffness = range(
+        ctx,
+        &format!("{key}.normal_stiffness"),
+        f.normal_stiffness.unwrap_or(0.0),
+        0.0,
+        f64::MAX,
+        "is not a finite number >= 0",
+        "give a normal stiffness kn >= 0 in Pa/m, e.g. 1.0e10 (0 = no resistance to opening)",
+    )?;
+    let shear_stiffness = range(
+        ctx,
+        &format!("{key}.shear_stiffness"),
+        f.shear_stiffness.unwrap_or(0.0),
+        0.0,
+        f64::MAX,
+        "is not a finite number >= 0",
+        "give a shear stiffness ks >= 0 in Pa/m (0 = free slip, the default)",
+    )?;
+    let biot_coefficient = range(
+        ctx,
+        &format!("{key}.biot_coefficient"),
+        f.biot_coefficient
+            .unwrap_or(DEFAULT_FRACTURE_BIOT_COEFFICIENT),
+        0.0,
+        1.0,
+        "is out of range [0, 1]",
+        "give a fracture Biot coefficient b_f in [0, 1], e.g. 1.0 (the default; 0 = pressure does not load the faces)",
+    )?;
+    let storage = f.storage.unwrap_or(false);
+    if storage && !physics.flow {
+        return Err(ctx.invalid(
+            &format!("{key}.storage"),
+            "is true but physics.flow is false, so there is no fracture storage",
+            "set `storage = false`, or set `flow = true` under [physics]",
+        ));
+    }
+    Ok(Fracture {
+        name: f.name,
+        points,
+        aperture,
+        permeability,
+        normal_stiffness,
+        shear_stiffness,
+        biot_coefficient,
+        storage,
+    })
 }

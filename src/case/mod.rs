@@ -237,7 +237,8 @@ pub struct Fracture {
     /// Unique among fractures, non-empty.
     pub name: String,
     /// At least 2 points (m), finite, consecutive points distinct; inside the domain or on its
-    /// boundary. Segment `k` joins `points[k]` and `points[k + 1]`.
+    /// boundary. Segment `k` joins `points[k]` and `points[k + 1]`. Empty with `mesh.file`: the
+    /// fracture is then the mesh file's physical curve called `name`.
     pub points: Vec<[f64; 2]>,
     /// Initial hydraulic aperture w0 (m), > 0.
     pub aperture: f64,

@@ -30,7 +30,8 @@ pub(crate) struct RawCase {
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawFracture {
     pub name: String,
-    pub points: Vec<[f64; 2]>,
+    /// Absent for a fracture that is a physical curve of a `mesh.file`.
+    pub points: Option<Vec<[f64; 2]>>,
     pub aperture: f64,
     pub permeability: Option<RawValue>,
     pub normal_stiffness: Option<f64>,

@@ -262,7 +262,7 @@ pub(crate) static FRACTURE: TableSchema = TableSchema {
         f(
             "points",
             Kind::Points,
-            true,
+            false,
             "an array of [x, y] points (m)",
             "[[0.2, 0.5], [0.8, 0.5]]",
         ),

@@ -168,10 +168,12 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
             .map(|f| {
                 let mut t = Table::new();
                 t.insert("name".into(), V::String(f.name.clone()));
-                t.insert(
-                    "points".into(),
-                    V::Array(f.points.iter().map(|p| v2(*p)).collect()),
-                );
+                if !f.points.is_empty() {
+                    t.insert(
+                        "points".into(),
+                        V::Array(f.points.iter().map(|p| v2(*p)).collect()),
+                    );
+                }
                 t.insert("aperture".into(), V::Float(f.aperture));
                 t.insert(
                     "permeability".into(),

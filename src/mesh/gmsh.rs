@@ -325,3 +325,52 @@ fn physical_names(bytes: &[u8]) -> Result<BTreeMap<(i32, i32), String>, String> 
 fn find(hay: &[u8], needle: &[u8]) -> Option<usize> {
     hay.windows(needle.len()).position(|w| w == needle)
 }
+
+/// Makes the interior physical curves of a Gmsh mesh its fractures: fills
+/// [`Mesh::constraint_edges`] from [`Mesh::interior_lines`], with fracture id `k` for the curve
+/// called `names[k]` (grouped by fracture, in file order within one). Every interior physical curve
+/// must be named by a fracture, and every name must be a physical curve with interior edges.
+/// Errors are one line, naming the fracture (`fracture.K`) or the curve and the fix.
+pub fn fractures_from_curves(mesh: &mut Mesh, names: &[&str]) -> Result<(), String> {
+    let curves = || {
+        let mut c: Vec<&str> = mesh
+            .interior_lines
+            .iter()
+            .map(|&(_, g)| mesh.part_names[g as usize].as_str())
+            .collect();
+        c.sort_unstable();
+        c.dedup();
+        format!("{c:?}")
+    };
+    let mut edges: Vec<([NodeId; 2], u32)> = Vec::with_capacity(mesh.interior_lines.len());
+    for &(nodes, g) in &mesh.interior_lines {
+        let name = &mesh.part_names[g as usize];
+        let Some(k) = names.iter().position(|n| n == name) else {
+            let (p, q) = (
+                mesh.points[nodes[0] as usize],
+                mesh.points[nodes[1] as usize],
+            );
+            return Err(format!(
+                "the physical curve `{name}` has interior edges (e.g. ({}, {})-({}, {})) but no [[fracture]] names it; add a [[fracture]] with name = \"{name}\" and its aperture, or remove the curve from the file's physical groups",
+                p[0], p[1], q[0], q[1]
+            ));
+        };
+        edges.push((nodes, k as u32));
+    }
+    for (k, name) in names.iter().enumerate() {
+        if !edges.iter().any(|e| e.1 == k as u32) {
+            let why = if mesh.part_id(name).is_some() {
+                "is a physical curve of the mesh file, but it has no interior edges (it lies on the boundary)"
+            } else {
+                "is not a physical curve of the mesh file"
+            };
+            return Err(format!(
+                "fracture.{k} (`{name}`): `{name}` {why}; interior physical curves are {}; set `name` to one of them, or add the fracture to the mesh as a Physical Curve embedded in the surface",
+                curves()
+            ));
+        }
+    }
+    edges.sort_by_key(|e| e.1);
+    mesh.constraint_edges = edges;
+    Ok(())
+}

@@ -178,3 +178,38 @@ pub fn bhp_well_flux(
     let c = well_index * mobility;
     Ok((c * (p_cell - bottom_hole_pressure), c))
 }
+
+/// Well index of a bottom-hole-pressure well in a fracture cell,
+/// `WI = 2 k_f w L / (L/2 − r_w)²` (m² per m of thickness), so that the well's outflow is
+/// `WI λ (p_f − p_bh)`.
+///
+/// Peaceman's radial index does not apply: in plane strain the well (a line through the thickness)
+/// meets the fracture (a plane through the thickness) along a line, so the fracture flow towards
+/// it is linear, through the two cross-sections of the aperture (area `w` per metre each), not
+/// radial. The well is taken at the centre of the fracture cell of length L, fed equally from both
+/// sides, and `p_f` as the mean of the linear profile `p_bh + (q/2) |s − r_w| / (λ k_f w)` over the
+/// cell (the well bore, |s| < r_w, at `p_bh`); that mean gives the index above, `8 k_f w / L` for a
+/// thin well. (With the cell-centre value instead, linear flow would give an infinite index.)
+///
+/// `permeability` k_f (m²), `aperture` w (m), `cell_length` L (m), `well_radius` r_w (m). Errors
+/// when `r_w ≥ L/2` (the well is wider than the fracture cell resolves).
+pub fn fracture_well_index(
+    permeability: f64,
+    aperture: f64,
+    cell_length: f64,
+    well_radius: f64,
+) -> Result<f64, FlowError> {
+    positive("permeability", permeability)?;
+    positive("aperture", aperture)?;
+    positive("cell_length", cell_length)?;
+    positive("well_radius", well_radius)?;
+    let half = 0.5 * cell_length;
+    if well_radius >= half {
+        return Err(FlowError::InvalidParameter {
+            name: "well_radius",
+            value: well_radius,
+            reason: "must be smaller than half the length of the fracture cell the well sits in; reduce the well radius or make the fracture cells longer (coarser mesh) around the well",
+        });
+    }
+    Ok(2.0 * permeability * aperture * cell_length / ((half - well_radius) * (half - well_radius)))
+}
