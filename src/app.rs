@@ -662,6 +662,34 @@ fn boundary_inflows(
     q
 }
 
+/// Injection rate (m^2/s per m of thickness, + = injection) of each well in a fracture cell:
+/// `well_rate_<name>`.
+fn fracture_well_rates(f: &crate::system::FlowData, fs: &Fieldset) -> BTreeMap<String, f64> {
+    use crate::system::WellKind;
+    let mut q = BTreeMap::new();
+    let Some(fr) = f.fractures.as_ref().filter(|_| !fs.pf.is_empty()) else {
+        return q;
+    };
+    for (&(fc, kind), name) in fr.wells.iter().zip(&fr.well_names) {
+        let rate = match kind {
+            WellKind::Rate(r) => r,
+            WellKind::Pressure { pressure, index } => {
+                match crate::physics::flow::bhp_well_flux(
+                    index,
+                    f.mobility,
+                    fs.pf[fc as usize],
+                    pressure,
+                ) {
+                    Ok((out, _)) => -out,
+                    Err(_) => continue,
+                }
+            }
+        };
+        q.insert(format!("well_rate_{name}"), rate);
+    }
+    q
+}
+
 /// Exact preallocation of the pressure-pressure block in the numbering of the "p" split.
 fn pressure_preallocation(
     tpfa: &crate::physics::flow::Tpfa,
@@ -1104,6 +1132,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         );
         if let Some(f) = &system.flow {
             q.extend(boundary_inflows(&mesh, f, fs));
+            q.extend(fracture_well_rates(f, fs));
         }
         if let (Some(Exact::FractureFlow { inflow }), Some(qin)) = (&exact, q.get("inflow_left")) {
             let rel = (qin - inflow).abs() / inflow.abs();

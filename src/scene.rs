@@ -495,6 +495,10 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
                 storage,
                 boundary,
                 wells,
+                well_names: fracture_wells
+                    .iter()
+                    .map(|&(wi, _)| case.wells[wi].name.clone())
+                    .collect(),
                 owner: Vec::new(),
             })
         };

@@ -119,6 +119,8 @@ pub struct FractureFlow {
     /// Wells in fracture cells: (fracture cell, control). `WellKind::Pressure` carries the fracture
     /// well index of `physics::flow::wells::fracture_well_index` (m^2).
     pub wells: Vec<(u32, WellKind)>,
+    /// The case names of `wells` (same order), for output.
+    pub well_names: Vec<String>,
     /// Owning rank of each fracture cell.
     pub owner: Vec<u32>,
 }
@@ -997,6 +999,7 @@ mod tests {
                         ),
                     ],
                     storage: vec![1e-12],
+                    well_names: vec!["rate".into(), "bhp".into()],
                     boundary: vec![(0, 2e-9, 1.5e5, mesh.points[1])],
                     owner: vec![0],
                 }

@@ -253,3 +253,59 @@ fn rate_well_in_a_fracture_cell() {
         assert!(l < 5.5e-3);
     }
 }
+
+/// A bottom-hole-pressure well on the conductive fracture of the parallel-flow case (fracture well
+/// index 2 k_f w L / (L/2 - r_w)^2): at steady state the boundaries' net inflow is what the well
+/// produces, and the production follows the index from the fracture pressure.
+#[test]
+fn bhp_well_in_a_fracture_cell_balances_the_boundaries() {
+    let text = std::fs::read_to_string(repo().join("cases/fracture-parallel-flow.toml")).unwrap();
+    let text = text.replace(
+        "[[boundary]]\npart = \"left\"",
+        "[[well]]\nname = \"fprod\"\npoint = [1.02, 0.5]\nbottom_hole_pressure = 2.0e5\nradius = 0.01\n\n[[boundary]]\npart = \"left\"",
+    );
+    let text = text.replace("[exact]\nsolution = \"fracture-parallel-flow\"\n", "");
+    let dir = out_dir("case_frac_bhp");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("frac_bhp.toml");
+    std::fs::write(&case, text).unwrap();
+    for ranks in [1, 2] {
+        let s = run_ok(ranks, &case, &out_dir(&format!("frac_bhp_{ranks}")), &[]);
+        let (l, r) = (
+            num(&s, &["qoi", "inflow_left"]),
+            num(&s, &["qoi", "inflow_right"]),
+        );
+        let w = num(&s, &["qoi", "well_rate_fprod"]);
+        let bal = (l + r + w).abs() / w.abs();
+        println!(
+            "{ranks} rank(s): inflow left {l:.9e}, right {r:.9e}, well rate {w:.9e}; |in + well| / |well| = {bal:.3e}"
+        );
+        // A producer (negative injection rate) that takes a real share of the through-flow 5.5e-3.
+        assert!(w < -1e-4, "well rate {w}");
+        assert!(bal <= 1e-9, "balance {l} + {r} + {w}");
+        // The well (2e5 Pa, below the fracture's 5e5 Pa at mid length without it) draws more in on
+        // the left than the through-flow alone (5.5e-3).
+        assert!(l > 5.5e-3, "{l} {r}");
+    }
+}
+
+/// A bottom-hole-pressure well wider than half its fracture cell is refused with the well named.
+#[test]
+fn bhp_well_wider_than_its_fracture_cell_is_an_input_error() {
+    let text = std::fs::read_to_string(repo().join("cases/fracture-parallel-flow.toml")).unwrap();
+    let text = text.replace(
+        "[[boundary]]\npart = \"left\"",
+        "[[well]]\nname = \"fat\"\npoint = [1.02, 0.5]\nbottom_hole_pressure = 2.0e5\nradius = 0.5\n\n[[boundary]]\npart = \"left\"",
+    );
+    let dir = out_dir("case_frac_bhp_fat");
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join("frac_bhp_fat.toml");
+    std::fs::write(&case, text).unwrap();
+    let o = run(1, &case, &out_dir("frac_bhp_fat_out"), &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("well.0 (`fat`)") && err.contains("well_radius") && !err.contains("panicked"),
+        "{err}"
+    );
+}
