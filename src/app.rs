@@ -1027,7 +1027,15 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     let mut reasons = Vec::new();
     let mut qoi_history: Vec<(f64, BTreeMap<String, f64>)> = Vec::new();
     let mut final_residual = 0.0;
-    let mut mass_balance: f64 = 0.0;
+    #[derive(Default)]
+    struct Balance {
+        per_cell: f64,
+        global: f64,
+        floor: f64,
+        explained: f64,
+        cells_above_target: u64,
+    }
+    let mut mass_balance = Balance::default();
 
     // One solve of a step of length dt from the current state; returns (newton, krylov) or None on failure.
     let mut solve_step = |dt: f64,
@@ -1075,21 +1083,31 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             x.copy_from(&backup)?;
             return Ok(None);
         }
-        // Local mass balance of every cell at the converged state (r holds the residual at x). Flow-only
-        // scenes: there the accumulation is one physical term; in coupled scenes the kernel returns
-        // storage + Biot change as one number, which cancels at the undrained step and would give no
-        // scale (to do: split it).
-        if system.flow.is_some() && system.mech.is_none() {
+        // Local mass balance of every cell at the converged state (r holds the residual at x): the
+        // largest |R_i| / sum_k |r_ik| over cells and steps, and max |R| / max sum |r| for comparison.
+        if system.flow.is_some() {
             let xl = gather.values(x)?;
             let mut scratch = r.duplicate()?;
             let st = step_state.borrow();
-            let (rl, al) = solver::local_mass_balance(&system, &xl, &st, &r, &mut scratch)?;
-            let (mut rg, mut ag) = (0.0, 0.0);
-            world.all_reduce_into(&rl, &mut rg, SystemOperation::max());
-            world.all_reduce_into(&al, &mut ag, SystemOperation::max());
-            if ag > 0.0 {
-                mass_balance = mass_balance.max(rg / ag);
+            let mb = solver::local_mass_balance(&system, &xl, &st, &r, &mut scratch)?;
+            let local = [
+                mb.per_cell,
+                mb.max_residual,
+                mb.max_scale,
+                mb.floor,
+                mb.explained,
+            ];
+            let mut g = [0.0; 5];
+            world.all_reduce_into(&local[..], &mut g[..], SystemOperation::max());
+            let mut above = 0u64;
+            world.all_reduce_into(&mb.cells_above_target, &mut above, SystemOperation::sum());
+            mass_balance.per_cell = mass_balance.per_cell.max(g[0]);
+            if g[2] > 0.0 {
+                mass_balance.global = mass_balance.global.max(g[1] / g[2]);
             }
+            mass_balance.floor = mass_balance.floor.max(g[3]);
+            mass_balance.explained = mass_balance.explained.max(g[4]);
+            mass_balance.cells_above_target += above;
         }
         Ok(Some((
             report.newton_iterations,
@@ -1276,10 +1294,20 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         summary.qoi = q.clone();
     }
     summary.qoi.insert("residual_norm".into(), final_residual);
-    if flow_on && !mech_on {
-        summary
-            .qoi
-            .insert("mass_balance_max_rel".into(), mass_balance);
+    if flow_on {
+        let mb = &mass_balance;
+        for (key, v) in [
+            ("mass_balance_max_rel", mb.per_cell),
+            ("mass_balance_global_rel", mb.global),
+            ("mass_balance_floor_rel", mb.floor),
+            ("mass_balance_explained", mb.explained),
+            (
+                "mass_balance_cells_above_1e-12",
+                mb.cells_above_target as f64,
+            ),
+        ] {
+            summary.qoi.insert(key.into(), v);
+        }
     }
     summary.qoi_history = qoi_history
         .into_iter()

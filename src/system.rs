@@ -488,10 +488,19 @@ impl<'a> System<'a> {
                 } else {
                     (0.0, 0.0, 0.0)
                 };
-                let (r, _, _) =
-                    crate::physics::flow::accumulation(vol, f.inv_biot_modulus, p, po, b, ev, evo)
-                        .map_err(dom)?;
-                sink.add(&[self.dofs.p(c)], &[sc * r]);
+                // Storage and Biot change as two terms (the mass balance scale sees both).
+                let ([rs, rb], _, _) = crate::physics::flow::accumulation_parts(
+                    vol,
+                    f.inv_biot_modulus,
+                    p,
+                    po,
+                    b,
+                    ev,
+                    evo,
+                )
+                .map_err(dom)?;
+                let row = self.dofs.p(c);
+                sink.add(&[row, row], &[sc * rs, sc * rb]);
             }
             if dt > 0.0 {
                 for &k in &self.faces {
@@ -1183,6 +1192,65 @@ mod tests {
         let scale = r1.iter().chain(&r0).fold(0.0f64, |a, v| a.max(v.abs()));
         for i in 0..n {
             assert!(((r2[i] - r1[i]) - (r1[i] - r0[i])).abs() <= 1e-9 * scale);
+        }
+    }
+
+    /// Local conservation by construction: every residual contribution that couples two pressure
+    /// rows (matrix-matrix, matrix-fracture and fracture-fracture fluxes, stabilization) adds
+    /// exactly opposite values to them, so what leaves one cell enters the other bit for bit.
+    /// (The local mass balance of `summary.json` measures the solve; this checks the assembly.)
+    #[test]
+    fn every_flux_leaves_one_cell_and_enters_the_other() {
+        struct Pairs {
+            is_p: Box<dyn Fn(i32) -> bool>,
+            pairs: usize,
+            bad: Vec<(i32, i32, f64, f64)>,
+        }
+        impl VecSink for Pairs {
+            fn add(&mut self, rows: &[i32], vals: &[f64]) {
+                if rows.len() == 2 && rows[0] != rows[1] && rows.iter().all(|&r| (self.is_p)(r)) {
+                    self.pairs += 1;
+                    if vals[0] != -vals[1] {
+                        self.bad.push((rows[0], rows[1], vals[0], vals[1]));
+                    }
+                }
+            }
+        }
+        let mesh = small_mesh();
+        let part = Partition::from_cell_owner(&mesh, 1, vec![0; 4]);
+        for mech_on in [false, true] {
+            let fracture_owner: &[u32] = if mech_on { &[] } else { &[0] };
+            let fields = Fields {
+                displacement: mech_on,
+                pressure: true,
+            };
+            let dofs = DofMap::with_fractures(&part, fields, &[], fracture_owner);
+            let sys = system(&mesh, &dofs, &part, mech_on, true);
+            let m = sys.layout.global.len();
+            let x: Vec<f64> = (0..m).map(|i| 2e5 + 1e3 * ((i * 7 % 5) as f64)).collect();
+            let old: Vec<f64> = x.iter().map(|v| 0.9 * v).collect();
+            let p_lo = dofs.p_range(0).0 as i32;
+            let mut sink = Pairs {
+                is_p: Box::new(move |r| r >= p_lo),
+                pairs: 0,
+                bad: Vec::new(),
+            };
+            sys.residual(
+                &x,
+                &old,
+                StepInfo {
+                    dt: 10.0,
+                    time: 11.0,
+                },
+                &mut sink,
+            )
+            .unwrap();
+            let f = sys.flow.as_ref().unwrap();
+            let expected = sys.faces.len()
+                + f.stabilization.iter().filter(|&&s| s != 0.0).count()
+                + sys.fracture_connections.len();
+            assert_eq!(sink.pairs, expected, "mech={mech_on}");
+            assert!(sink.bad.is_empty(), "mech={mech_on}: {:?}", sink.bad);
         }
     }
 }

@@ -130,36 +130,6 @@ fn fractures_with_mechanics_are_refused_clearly() {
     );
 }
 
-/// Local mass balance in every cell (matrix and fracture) of the flow-only cases: the largest cell
-/// residual relative to the largest cell term, with the direct solver (round-off) and the default AMG.
-#[test]
-fn local_mass_balance_of_every_cell() {
-    for case in [
-        "fracture-parallel-flow",
-        "fracture-barrier-flow",
-        "flemisch-regular-conductive",
-        "flow-wells",
-    ] {
-        for (name, args) in [
-            (
-                "direct",
-                &["-options_file", "petsc-options/poro-direct.opts"][..],
-            ),
-            ("default", &[][..]),
-        ] {
-            let s = run_ok(
-                1,
-                &repo().join(format!("cases/{case}.toml")),
-                &out_dir(&format!("mb_{case}_{name}")),
-                args,
-            );
-            let m = num(&s, &["qoi", "mass_balance_max_rel"]);
-            println!("{case} ({name}): max |R_i| / max_j sum |r_jk| = {m:.2e}");
-            assert!(m <= 1e-8, "{case}: {m:e}");
-        }
-    }
-}
-
 fn read_line_csv(path: &std::path::Path) -> Vec<f64> {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     text.lines()

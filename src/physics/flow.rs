@@ -26,7 +26,8 @@ pub mod tpfa;
 pub mod wells;
 
 pub use kernels::{
-    accumulation, boundary_pressure_flux, face_flux, prescribed_boundary_flux, rate_well_flux,
+    accumulation, accumulation_parts, boundary_pressure_flux, face_flux, prescribed_boundary_flux,
+    rate_well_flux,
 };
 pub use poro::{
     biot_coefficient_from_moduli, check_biot_compatibility, inv_biot_modulus,

@@ -82,42 +82,115 @@ impl VecSink for AbsSink<'_> {
     }
 }
 
-/// Local mass balance at the state `x_local` (the residual `f` already evaluated at it): the largest
-/// cell residual `|R_i|` (accumulation + fluxes - sources of matrix and fracture cell i) and the largest
-/// cell term magnitude `sum_k |r_ik|`, over this rank's pressure rows; (0, 0) without flow. Their
-/// ratio, maximized over ranks, is the relative imbalance reported in `summary.json`.
+/// Adds `|J_ij| |x_j|` of every Jacobian entry to row i of a vector: `(|J| |x|)_i`, the size of
+/// the change of residual i that a relative perturbation of the state by one unit round-off
+/// (times 1/eps) can cause. `x` is looked up by global column in the rank's local layout.
+struct AbsJacobianTimesState<'a> {
+    out: &'a mut Vector,
+    x: std::collections::HashMap<i32, f64>,
+}
+
+impl MatSink for AbsJacobianTimesState<'_> {
+    fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
+        let xc: Vec<f64> = cols
+            .iter()
+            .map(|c| self.x.get(c).map_or(0.0, |v| v.abs()))
+            .collect();
+        let sums: Vec<f64> = (0..rows.len())
+            .map(|a| {
+                (0..cols.len())
+                    .map(|b| vals[a * cols.len() + b].abs() * xc[b])
+                    .sum()
+            })
+            .collect();
+        VecSink::add(self.out, rows, &sums);
+    }
+}
+
+/// Local mass balance at the state `x_local` (the residual `f` already evaluated at it), over this
+/// rank's pressure rows (matrix and fracture cells), each row `i` a cell with residual `R_i`
+/// (accumulation + fluxes - sources) and terms `r_ik` (storage and Biot change apart, each flux,
+/// each source), `S_i = sum_k |r_ik|`, `Q_i = eps (|J| |x|)_i` the change of `R_i` that rounding
+/// the state to double precision alone can cause (eps = 2.2e-16). See [`MassBalance`]. Rows whose
+/// terms are all zero are skipped. All zero without flow.
 pub fn local_mass_balance(
     system: &System,
     x_local: &[f64],
     step: &StepState,
     f: &Vector,
     scratch: &mut Vector,
-) -> petsc::Result<(f64, f64)> {
+) -> petsc::Result<MassBalance> {
+    let mut mb = MassBalance::default();
     if system.flow.is_none() {
-        return Ok((0.0, 0.0));
+        return Ok(mb);
     }
+    let info = StepInfo {
+        dt: step.dt,
+        time: step.time,
+    };
     scratch.set_all(0.0)?;
-    let _ = system.residual(
-        x_local,
-        &step.x_old,
-        StepInfo {
-            dt: step.dt,
-            time: step.time,
-        },
-        &mut AbsSink(scratch),
-    );
+    let _ = system.residual(x_local, &step.x_old, info, &mut AbsSink(scratch));
     scratch.assemble()?;
+    let mut jx = scratch.duplicate()?;
+    jx.set_all(0.0)?;
+    system.jacobian(
+        info,
+        &mut AbsJacobianTimesState {
+            out: &mut jx,
+            x: system
+                .layout
+                .global
+                .iter()
+                .copied()
+                .zip(x_local.iter().copied())
+                .collect(),
+        },
+    );
+    jx.assemble()?;
     let (lo, _) = f.ownership_range()?;
     let (p0, np) = system.dofs.p_range_of(system.range);
     let (f0, nf) = system.dofs.pf_range_of(system.range);
     let fv = f.view()?;
     let av = scratch.view()?;
-    let (mut rmax, mut amax): (f64, f64) = (0.0, 0.0);
+    let qv = jx.view()?;
     for i in (p0..p0 + np).chain(f0..f0 + nf) {
-        rmax = rmax.max(fv[i - lo].abs());
-        amax = amax.max(av[i - lo]);
+        let (r, a, q) = (fv[i - lo].abs(), av[i - lo], f64::EPSILON * qv[i - lo]);
+        mb.max_residual = mb.max_residual.max(r);
+        mb.max_scale = mb.max_scale.max(a);
+        if a > 0.0 {
+            mb.per_cell = mb.per_cell.max(r / a);
+            mb.floor = mb.floor.max(q / a);
+            if q + a > 0.0 {
+                mb.explained = mb.explained.max(r / (MASS_BALANCE_TARGET * a + q));
+            }
+            if r > MASS_BALANCE_TARGET * a {
+                mb.cells_above_target += 1;
+            }
+        }
     }
-    Ok((rmax, amax))
+    Ok(mb)
+}
+
+/// The relative local mass balance the issue asks for, `|R_i| <= 1e-12 S_i`.
+pub const MASS_BALANCE_TARGET: f64 = 1e-12;
+
+/// Result of [`local_mass_balance`] on one rank (maxima over its cells).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MassBalance {
+    /// `max_i |R_i| / S_i`: the relative imbalance of the worst cell.
+    pub per_cell: f64,
+    /// `max_i Q_i / S_i`: the relative imbalance that double-precision pressures alone can cause
+    /// (large where a huge transmissibility carries a small flux, or pressures are large and
+    /// their differences small).
+    pub floor: f64,
+    /// `max_i |R_i| / (1e-12 S_i + Q_i)`: at most 1 when every cell balances to 1e-12 or to the
+    /// resolution of its pressures.
+    pub explained: f64,
+    /// Cells with `|R_i| > 1e-12 S_i`.
+    pub cells_above_target: u64,
+    /// `max_i |R_i|` and `max_i S_i`, for the global figure `max |R| / max S`.
+    pub max_residual: f64,
+    pub max_scale: f64,
 }
 
 /// Time spent in callbacks (s) and counts, shared with the driver.

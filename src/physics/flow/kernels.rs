@@ -24,6 +24,30 @@ pub fn accumulation(
     eps_v: f64,
     eps_v_old: f64,
 ) -> Result<(f64, f64, f64), FlowError> {
+    let ([s, b], dp, de) = accumulation_parts(
+        volume,
+        inv_biot_modulus,
+        p,
+        p_old,
+        biot_coefficient,
+        eps_v,
+        eps_v_old,
+    )?;
+    Ok((s + b, dp, de))
+}
+
+/// [`accumulation`] as its two physical terms, `[|Ω| (p − pⁿ)/M, |Ω| b (εv − εvⁿ)]` (storage and
+/// Biot volume change), which the assembler adds separately: they cancel at an undrained step,
+/// and the local mass balance measures each against the other.
+pub fn accumulation_parts(
+    volume: f64,
+    inv_biot_modulus: f64,
+    p: f64,
+    p_old: f64,
+    biot_coefficient: f64,
+    eps_v: f64,
+    eps_v_old: f64,
+) -> Result<([f64; 2], f64, f64), FlowError> {
     super::positive("volume", volume)?;
     non_negative("inv_biot_modulus", inv_biot_modulus)?;
     non_negative("biot_coefficient", biot_coefficient)?;
@@ -35,8 +59,13 @@ pub fn accumulation(
     ] {
         finite(name, v)?;
     }
-    let r = volume * ((p - p_old) * inv_biot_modulus + biot_coefficient * (eps_v - eps_v_old));
-    Ok((r, volume * inv_biot_modulus, volume * biot_coefficient))
+    let storage = volume * (p - p_old) * inv_biot_modulus;
+    let biot = volume * biot_coefficient * (eps_v - eps_v_old);
+    Ok((
+        [storage, biot],
+        volume * inv_biot_modulus,
+        volume * biot_coefficient,
+    ))
 }
 
 fn check_flux_inputs(t: f64, mobility: f64, rho_f: f64, g: [f64; 2]) -> Result<(), FlowError> {
