@@ -1036,6 +1036,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         cells_above_target: u64,
     }
     let mut mass_balance = Balance::default();
+    let mass_balance_full = Options::has("-fp_mass_balance")?;
 
     // One solve of a step of length dt from the current state; returns (newton, krylov) or None on failure.
     let mut solve_step = |dt: f64,
@@ -1084,12 +1085,15 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             return Ok(None);
         }
         // Local mass balance of every cell at the converged state (r holds the residual at x): the
-        // largest |R_i| / sum_k |r_ik| over cells and steps, and max |R| / max sum |r| for comparison.
-        if system.flow.is_some() {
+        // largest |R_i| / sum_k |r_ik| over cells and steps, and max |R| / max sum |r| for comparison;
+        // flow-only scenes, or every flow scene with `-fp_mass_balance`, which adds the resolution
+        // floor (a Jacobian evaluation per step).
+        if system.flow.is_some() && (mass_balance_full || system.mech.is_none()) {
             let xl = gather.values(x)?;
             let mut scratch = r.duplicate()?;
             let st = step_state.borrow();
-            let mb = solver::local_mass_balance(&system, &xl, &st, &r, &mut scratch)?;
+            let mb =
+                solver::local_mass_balance(&system, &xl, &st, &r, &mut scratch, mass_balance_full)?;
             let local = [
                 mb.per_cell,
                 mb.max_residual,
@@ -1294,18 +1298,23 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         summary.qoi = q.clone();
     }
     summary.qoi.insert("residual_norm".into(), final_residual);
-    if flow_on {
+    if flow_on && (mass_balance_full || !mech_on) {
         let mb = &mass_balance;
+        let full = [
+            ("mass_balance_floor_rel", mb.floor),
+            ("mass_balance_explained", mb.explained),
+        ];
         for (key, v) in [
             ("mass_balance_max_rel", mb.per_cell),
             ("mass_balance_global_rel", mb.global),
-            ("mass_balance_floor_rel", mb.floor),
-            ("mass_balance_explained", mb.explained),
             (
                 "mass_balance_cells_above_1e-12",
                 mb.cells_above_target as f64,
             ),
-        ] {
+        ]
+        .into_iter()
+        .chain(full.into_iter().filter(|_| mass_balance_full))
+        {
             summary.qoi.insert(key.into(), v);
         }
     }

@@ -15,6 +15,7 @@ mod common;
 use common::*;
 
 const CONVERGED: &[&str] = &[
+    "-fp_mass_balance",
     "-options_file",
     "petsc-options/poro-direct.opts",
     "-snes_type",
@@ -39,16 +40,24 @@ fn balance(s: &serde_json::Value) -> [f64; 5] {
 }
 
 fn check(label: &str, s: &serde_json::Value, assert_explained: bool) {
+    if !assert_explained {
+        let [rel, above, global] = [
+            "mass_balance_max_rel",
+            "mass_balance_cells_above_1e-12",
+            "mass_balance_global_rel",
+        ]
+        .map(|k| num(s, &["qoi", k]));
+        println!("{label}: max |R_i|/S_i {rel:.2e}, cell-steps above 1e-12: {above}, max|R|/max S {global:.2e}");
+        return;
+    }
     let [rel, floor, explained, above, global] = balance(s);
     println!(
         "{label}: max |R_i|/S_i {rel:.2e}, floor max Q_i/S_i {floor:.2e}, max |R_i|/(1e-12 S_i + Q_i) {explained:.2}, cell-steps above 1e-12: {above}, max|R|/max S {global:.2e}"
     );
-    if assert_explained {
-        assert!(explained <= 1.0, "{label}: {explained}");
-        // Where the unknowns resolve 1e-12 everywhere, every cell meets 1e-12.
-        if floor <= 1e-13 {
-            assert!(rel <= 1e-12, "{label}: {rel:e}");
-        }
+    assert!(explained <= 1.0, "{label}: {explained}");
+    // Where the unknowns resolve 1e-12 everywhere, every cell meets 1e-12.
+    if floor <= 1e-13 {
+        assert!(rel <= 1e-12, "{label}: {rel:e}");
     }
 }
 
@@ -63,7 +72,8 @@ fn flow_cases_balance_in_every_cell_and_step() {
         let path = repo().join(format!("cases/{case}.toml"));
         let s = run_ok(1, &path, &out_dir(&format!("mb_{case}")), CONVERGED);
         check(&format!("{case} (converged)"), &s, true);
-        // The default recipe (AMG, rtol 1e-12): reported; the global figure as before.
+        // The default recipe (AMG, rtol 1e-12) and the default measurement (no floor): reported;
+        // the global figure as before.
         let s = run_ok(1, &path, &out_dir(&format!("mb_{case}_default")), &[]);
         check(&format!("{case} (default recipe)"), &s, false);
         assert!(num(&s, &["qoi", "mass_balance_global_rel"]) <= 1e-8);

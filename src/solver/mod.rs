@@ -111,14 +111,16 @@ impl MatSink for AbsJacobianTimesState<'_> {
 /// rank's pressure rows (matrix and fracture cells), each row `i` a cell with residual `R_i`
 /// (accumulation + fluxes - sources) and terms `r_ik` (storage and Biot change apart, each flux,
 /// each source), `S_i = sum_k |r_ik|`, `Q_i = eps (|J| |x|)_i` the change of `R_i` that rounding
-/// the state to double precision alone can cause (eps = 2.2e-16). See [`MassBalance`]. Rows whose
-/// terms are all zero are skipped. All zero without flow.
+/// the state to double precision alone can cause (eps = 2.2e-16), computed only `with_floor` (it
+/// costs a Jacobian evaluation; otherwise `floor` and `explained` stay 0). See [`MassBalance`].
+/// Rows whose terms are all zero are skipped. All zero without flow.
 pub fn local_mass_balance(
     system: &System,
     x_local: &[f64],
     step: &StepState,
     f: &Vector,
     scratch: &mut Vector,
+    with_floor: bool,
 ) -> petsc::Result<MassBalance> {
     let mut mb = MassBalance::default();
     if system.flow.is_none() {
@@ -133,19 +135,21 @@ pub fn local_mass_balance(
     scratch.assemble()?;
     let mut jx = scratch.duplicate()?;
     jx.set_all(0.0)?;
-    system.jacobian(
-        info,
-        &mut AbsJacobianTimesState {
-            out: &mut jx,
-            x: system
-                .layout
-                .global
-                .iter()
-                .copied()
-                .zip(x_local.iter().copied())
-                .collect(),
-        },
-    );
+    if with_floor {
+        system.jacobian(
+            info,
+            &mut AbsJacobianTimesState {
+                out: &mut jx,
+                x: system
+                    .layout
+                    .global
+                    .iter()
+                    .copied()
+                    .zip(x_local.iter().copied())
+                    .collect(),
+            },
+        );
+    }
     jx.assemble()?;
     let (lo, _) = f.ownership_range()?;
     let (p0, np) = system.dofs.p_range_of(system.range);
@@ -160,7 +164,7 @@ pub fn local_mass_balance(
         if a > 0.0 {
             mb.per_cell = mb.per_cell.max(r / a);
             mb.floor = mb.floor.max(q / a);
-            if q + a > 0.0 {
+            if with_floor {
                 mb.explained = mb.explained.max(r / (MASS_BALANCE_TARGET * a + q));
             }
             if r > MASS_BALANCE_TARGET * a {
