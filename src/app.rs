@@ -665,26 +665,15 @@ fn boundary_inflows(
 /// Injection rate (m^2/s per m of thickness, + = injection) of each well in a fracture cell:
 /// `well_rate_<name>`.
 fn fracture_well_rates(f: &crate::system::FlowData, fs: &Fieldset) -> BTreeMap<String, f64> {
-    use crate::system::WellKind;
     let mut q = BTreeMap::new();
     let Some(fr) = f.fractures.as_ref().filter(|_| !fs.pf.is_empty()) else {
         return q;
     };
     for (&(fc, kind), name) in fr.wells.iter().zip(&fr.well_names) {
-        let rate = match kind {
-            WellKind::Rate(r) => r,
-            WellKind::Pressure { pressure, index } => {
-                match crate::physics::flow::bhp_well_flux(
-                    index,
-                    f.mobility,
-                    fs.pf[fc as usize],
-                    pressure,
-                ) {
-                    Ok((out, _)) => -out,
-                    Err(_) => continue,
-                }
-            }
+        let Ok(out) = kind.outflow(f.mobility, fs.pf[fc as usize]) else {
+            continue;
         };
+        let rate = -out;
         q.insert(format!("well_rate_{name}"), rate);
     }
     q

@@ -103,6 +103,20 @@ pub enum WellKind {
     Pressure { pressure: f64, index: f64 },
 }
 
+impl WellKind {
+    /// The well's outflow term (m^2/s, the negative of its injection rate) at the pressure `p` of
+    /// its cell, mobility `mobility`: `-Q` for a rate, `WI mobility (p - p_bh)` for a bottom-hole
+    /// pressure.
+    pub fn outflow(self, mobility: f64, p: f64) -> Result<f64, crate::physics::flow::FlowError> {
+        match self {
+            WellKind::Rate(q) => crate::physics::flow::rate_well_flux(q),
+            WellKind::Pressure { pressure, index } => {
+                crate::physics::flow::bhp_well_flux(index, mobility, p, pressure).map(|r| r.0)
+            }
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct WellData {
     pub cell: u32,
@@ -552,21 +566,10 @@ impl<'a> System<'a> {
                     sink.add(&[self.dofs.p(c)], &[sc * dt * r]);
                 }
                 for w in &f.wells {
-                    let r = match w.kind {
-                        WellKind::Rate(q) => {
-                            crate::physics::flow::rate_well_flux(q).map_err(dom)?
-                        }
-                        WellKind::Pressure { pressure, index } => {
-                            crate::physics::flow::bhp_well_flux(
-                                index,
-                                f.mobility,
-                                self.p_value(w.cell, x),
-                                pressure,
-                            )
-                            .map_err(dom)?
-                            .0
-                        }
-                    };
+                    let r = w
+                        .kind
+                        .outflow(f.mobility, self.p_value(w.cell, x))
+                        .map_err(dom)?;
                     sink.add(&[self.dofs.p(w.cell)], &[sc * dt * r]);
                 }
             }
@@ -757,21 +760,9 @@ impl System<'_> {
             for &(fc, kind) in &fr.wells {
                 let g = self.dofs.pf(fc);
                 if g >= self.range.0 as i32 && g < self.range.1 as i32 {
-                    let r = match kind {
-                        WellKind::Rate(q) => {
-                            crate::physics::flow::rate_well_flux(q).map_err(dom)?
-                        }
-                        WellKind::Pressure { pressure, index } => {
-                            crate::physics::flow::bhp_well_flux(
-                                index,
-                                f.mobility,
-                                self.pf_value(fc, x),
-                                pressure,
-                            )
-                            .map_err(dom)?
-                            .0
-                        }
-                    };
+                    let r = kind
+                        .outflow(f.mobility, self.pf_value(fc, x))
+                        .map_err(dom)?;
                     sink.add(&[g], &[sc * dt * r]);
                 }
             }

@@ -224,21 +224,28 @@ fn rate_well_in_a_fracture_cell() {
     }
 }
 
+/// `cases/fracture-parallel-flow.toml` without its exact solution and with a 2e5 Pa
+/// bottom-hole-pressure well at (1.02, 0.5), on the fracture; `keys` adds its name and radius.
+fn parallel_flow_with_well(name: &str, keys: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(repo().join("cases/fracture-parallel-flow.toml")).unwrap();
+    let text = text.replace(
+        "[[boundary]]\npart = \"left\"",
+        &format!("[[well]]\n{keys}\npoint = [1.02, 0.5]\nbottom_hole_pressure = 2.0e5\n\n[[boundary]]\npart = \"left\""),
+    );
+    let text = text.replace("[exact]\nsolution = \"fracture-parallel-flow\"\n", "");
+    let dir = out_dir(&format!("case_{name}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join(format!("{name}.toml"));
+    std::fs::write(&case, text).unwrap();
+    case
+}
+
 /// A bottom-hole-pressure well on the conductive fracture of the parallel-flow case (fracture well
 /// index 2 k_f w L / (L/2 - r_w)^2): at steady state the boundaries' net inflow is what the well
 /// produces, and the production follows the index from the fracture pressure.
 #[test]
 fn bhp_well_in_a_fracture_cell_balances_the_boundaries() {
-    let text = std::fs::read_to_string(repo().join("cases/fracture-parallel-flow.toml")).unwrap();
-    let text = text.replace(
-        "[[boundary]]\npart = \"left\"",
-        "[[well]]\nname = \"fprod\"\npoint = [1.02, 0.5]\nbottom_hole_pressure = 2.0e5\nradius = 0.01\n\n[[boundary]]\npart = \"left\"",
-    );
-    let text = text.replace("[exact]\nsolution = \"fracture-parallel-flow\"\n", "");
-    let dir = out_dir("case_frac_bhp");
-    std::fs::create_dir_all(&dir).unwrap();
-    let case = dir.join("frac_bhp.toml");
-    std::fs::write(&case, text).unwrap();
+    let case = parallel_flow_with_well("frac_bhp", "name = \"fprod\"\nradius = 0.01");
     for ranks in [1, 2] {
         let s = run_ok(ranks, &case, &out_dir(&format!("frac_bhp_{ranks}")), &[]);
         let (l, r) = (
@@ -262,15 +269,7 @@ fn bhp_well_in_a_fracture_cell_balances_the_boundaries() {
 /// A bottom-hole-pressure well wider than half its fracture cell is refused with the well named.
 #[test]
 fn bhp_well_wider_than_its_fracture_cell_is_an_input_error() {
-    let text = std::fs::read_to_string(repo().join("cases/fracture-parallel-flow.toml")).unwrap();
-    let text = text.replace(
-        "[[boundary]]\npart = \"left\"",
-        "[[well]]\nname = \"fat\"\npoint = [1.02, 0.5]\nbottom_hole_pressure = 2.0e5\nradius = 0.5\n\n[[boundary]]\npart = \"left\"",
-    );
-    let dir = out_dir("case_frac_bhp_fat");
-    std::fs::create_dir_all(&dir).unwrap();
-    let case = dir.join("frac_bhp_fat.toml");
-    std::fs::write(&case, text).unwrap();
+    let case = parallel_flow_with_well("frac_bhp_fat", "name = \"fat\"\nradius = 0.5");
     let o = run(1, &case, &out_dir("frac_bhp_fat_out"), &[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");

@@ -173,14 +173,7 @@ pub(crate) fn fractures(
     for (i, f) in raw.into_iter().enumerate() {
         let key = format!("fracture.{i}");
         let pkey = format!("{key}.points");
-        super::validate::unique_name(
-            ctx,
-            "fracture",
-            i,
-            &f.name,
-            out.iter().map(|o| o.name.as_str()),
-            "\"f1\"",
-        )?;
+        unique_name(ctx, i, &f, &out)?;
         let Some(points) = f.points.clone() else {
             return Err(CaseError::Missing {
                 location: ctx.at(&key),
@@ -316,6 +309,18 @@ pub(crate) fn fractures(
     Ok(out)
 }
 
+/// Fracture `i`'s name is non-empty and not one of the fractures before it.
+fn unique_name(ctx: &Ctx, i: usize, f: &RawFracture, before: &[Fracture]) -> Result<(), CaseError> {
+    super::validate::unique_name(
+        ctx,
+        "fracture",
+        i,
+        &f.name,
+        before.iter().map(|o| o.name.as_str()),
+        "\"f1\"",
+    )
+}
+
 /// Fractures of a `mesh.file` case: each `[[fracture]]` names a physical curve of the mesh file
 /// by its `name` and has no `points`; the curve is matched when the mesh is read
 /// ([`crate::mesh::gmsh::fractures_from_curves`]).
@@ -327,14 +332,7 @@ fn curve_fractures(
     let mut out: Vec<Fracture> = Vec::with_capacity(raw.len());
     for (i, f) in raw.into_iter().enumerate() {
         let key = format!("fracture.{i}");
-        super::validate::unique_name(
-            ctx,
-            "fracture",
-            i,
-            &f.name,
-            out.iter().map(|o| o.name.as_str()),
-            "\"f1\"",
-        )?;
+        unique_name(ctx, i, &f, &out)?;
         if f.points.is_some() {
             return Err(ctx.invalid(
                 &format!("{key}.points"),
