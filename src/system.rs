@@ -104,6 +104,20 @@ pub enum WellKind {
     Pressure { pressure: f64, index: f64 },
 }
 
+impl WellKind {
+    /// The well's outflow term (m^2/s, the negative of its injection rate) at the pressure `p` of
+    /// its cell, mobility `mobility`: `-Q` for a rate, `WI mobility (p - p_bh)` for a bottom-hole
+    /// pressure.
+    pub fn outflow(self, mobility: f64, p: f64) -> Result<f64, crate::physics::flow::FlowError> {
+        match self {
+            WellKind::Rate(q) => crate::physics::flow::rate_well_flux(q),
+            WellKind::Pressure { pressure, index } => {
+                crate::physics::flow::bhp_well_flux(index, mobility, p, pressure).map(|r| r.0)
+            }
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct WellData {
     pub cell: u32,
@@ -117,8 +131,11 @@ pub struct FractureFlow {
     pub storage: Vec<f64>,
     /// Prescribed-pressure fracture ends: (fracture cell, alpha (m^2), boundary pressure (Pa), end point).
     pub boundary: Vec<(u32, f64, f64, [f64; 2])>,
-    /// Rate-controlled wells in fracture cells: (fracture cell, rate m^2/s, + = injection).
-    pub wells: Vec<(u32, f64)>,
+    /// Wells in fracture cells: (fracture cell, control). `WellKind::Pressure` carries the fracture
+    /// well index of `physics::flow::wells::fracture_well_index` (m^2).
+    pub wells: Vec<(u32, WellKind)>,
+    /// The case names of `wells` (same order), for output.
+    pub well_names: Vec<String>,
     /// Owning rank of each fracture cell.
     pub owner: Vec<u32>,
 }
@@ -584,10 +601,19 @@ impl<'a> System<'a> {
                 } else {
                     (0.0, 0.0, 0.0)
                 };
-                let (r, _, _) =
-                    crate::physics::flow::accumulation(vol, f.inv_biot_modulus, p, po, b, ev, evo)
-                        .map_err(dom)?;
-                sink.add(&[self.dofs.p(c)], &[sc * r]);
+                // Storage and Biot change as two terms (the mass balance scale sees both).
+                let ([rs, rb], _, _) = crate::physics::flow::accumulation_parts(
+                    vol,
+                    f.inv_biot_modulus,
+                    p,
+                    po,
+                    b,
+                    ev,
+                    evo,
+                )
+                .map_err(dom)?;
+                let row = self.dofs.p(c);
+                sink.add(&[row, row], &[sc * rs, sc * rb]);
             }
             if dt > 0.0 {
                 for &k in &self.faces {
@@ -639,21 +665,10 @@ impl<'a> System<'a> {
                     sink.add(&[self.dofs.p(c)], &[sc * dt * r]);
                 }
                 for w in &f.wells {
-                    let r = match w.kind {
-                        WellKind::Rate(q) => {
-                            crate::physics::flow::rate_well_flux(q).map_err(dom)?
-                        }
-                        WellKind::Pressure { pressure, index } => {
-                            crate::physics::flow::bhp_well_flux(
-                                index,
-                                f.mobility,
-                                self.p_value(w.cell, x),
-                                pressure,
-                            )
-                            .map_err(dom)?
-                            .0
-                        }
-                    };
+                    let r = w
+                        .kind
+                        .outflow(f.mobility, self.p_value(w.cell, x))
+                        .map_err(dom)?;
                     sink.add(&[self.dofs.p(w.cell)], &[sc * dt * r]);
                 }
             }
@@ -851,10 +866,12 @@ impl System<'_> {
                 .map_err(dom)?;
                 sink.add(&[ga, gb], &[sc * dt * flux, -sc * dt * flux]);
             }
-            for &(fc, q) in &fr.wells {
+            for &(fc, kind) in &fr.wells {
                 let g = self.dofs.pf(fc);
                 if g >= self.range.0 as i32 && g < self.range.1 as i32 {
-                    let r = crate::physics::flow::rate_well_flux(q).map_err(dom)?;
+                    let r = kind
+                        .outflow(f.mobility, self.pf_value(fc, x))
+                        .map_err(dom)?;
                     sink.add(&[g], &[sc * dt * r]);
                 }
             }
@@ -908,6 +925,14 @@ impl System<'_> {
             let g = self.dofs.pf(fc);
             let alpha = self.boundary_alpha(fc, alpha, x).0;
             sink.add(&[g], &[g], &[sc * dt * f.mobility * alpha]);
+        }
+        for &(fc, kind) in &fr.wells {
+            let g = self.dofs.pf(fc);
+            if let (WellKind::Pressure { index, .. }, true) =
+                (kind, g >= self.range.0 as i32 && g < self.range.1 as i32)
+            {
+                sink.add(&[g], &[g], &[sc * dt * f.mobility * index]);
+            }
         }
     }
 }
@@ -1359,8 +1384,18 @@ mod tests {
                 tpfa.faces = dfm.matrix_faces.clone();
                 FractureFlow {
                     dfm,
-                    wells: vec![(0, 1e-7)],
+                    wells: vec![
+                        (0, WellKind::Rate(1e-7)),
+                        (
+                            0,
+                            WellKind::Pressure {
+                                pressure: 2.5e5,
+                                index: 7e-10,
+                            },
+                        ),
+                    ],
                     storage: vec![1e-12],
+                    well_names: vec!["rate".into(), "bhp".into()],
                     boundary: vec![(0, 2e-9, 1.5e5, mesh.points[1])],
                     owner: vec![0],
                 }
@@ -1544,6 +1579,65 @@ mod tests {
         let scale = r1.iter().chain(&r0).fold(0.0f64, |a, v| a.max(v.abs()));
         for i in 0..n {
             assert!(((r2[i] - r1[i]) - (r1[i] - r0[i])).abs() <= 1e-9 * scale);
+        }
+    }
+
+    /// Local conservation by construction: every residual contribution that couples two pressure
+    /// rows (matrix-matrix, matrix-fracture and fracture-fracture fluxes, stabilization) adds
+    /// exactly opposite values to them, so what leaves one cell enters the other bit for bit.
+    /// (The local mass balance of `summary.json` measures the solve; this checks the assembly.)
+    #[test]
+    fn every_flux_leaves_one_cell_and_enters_the_other() {
+        struct Pairs {
+            is_p: Box<dyn Fn(i32) -> bool>,
+            pairs: usize,
+            bad: Vec<(i32, i32, f64, f64)>,
+        }
+        impl VecSink for Pairs {
+            fn add(&mut self, rows: &[i32], vals: &[f64]) {
+                if rows.len() == 2 && rows[0] != rows[1] && rows.iter().all(|&r| (self.is_p)(r)) {
+                    self.pairs += 1;
+                    if vals[0] != -vals[1] {
+                        self.bad.push((rows[0], rows[1], vals[0], vals[1]));
+                    }
+                }
+            }
+        }
+        let mesh = small_mesh();
+        let part = Partition::from_cell_owner(&mesh, 1, vec![0; 4]);
+        for mech_on in [false, true] {
+            let fracture_owner: &[u32] = if mech_on { &[] } else { &[0] };
+            let fields = Fields {
+                displacement: mech_on,
+                pressure: true,
+            };
+            let dofs = DofMap::with_fractures(&part, fields, &[], fracture_owner);
+            let sys = system(&mesh, &dofs, &part, mech_on, true);
+            let m = sys.layout.global.len();
+            let x: Vec<f64> = (0..m).map(|i| 2e5 + 1e3 * ((i * 7 % 5) as f64)).collect();
+            let old: Vec<f64> = x.iter().map(|v| 0.9 * v).collect();
+            let p_lo = dofs.p_range(0).0 as i32;
+            let mut sink = Pairs {
+                is_p: Box::new(move |r| r >= p_lo),
+                pairs: 0,
+                bad: Vec::new(),
+            };
+            sys.residual(
+                &x,
+                &old,
+                StepInfo {
+                    dt: 10.0,
+                    time: 11.0,
+                },
+                &mut sink,
+            )
+            .unwrap();
+            let f = sys.flow.as_ref().unwrap();
+            let expected = sys.faces.len()
+                + f.stabilization.iter().filter(|&&s| s != 0.0).count()
+                + sys.fracture_connections.len();
+            assert_eq!(sink.pairs, expected, "mech={mech_on}");
+            assert!(sink.bad.is_empty(), "mech={mech_on}: {:?}", sink.bad);
         }
     }
 }

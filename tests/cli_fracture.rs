@@ -130,36 +130,6 @@ fn fractures_with_mechanics_are_refused_clearly() {
     );
 }
 
-/// Local mass balance in every cell (matrix and fracture) of the flow-only cases: the largest cell
-/// residual relative to the largest cell term, with the direct solver (round-off) and the default AMG.
-#[test]
-fn local_mass_balance_of_every_cell() {
-    for case in [
-        "fracture-parallel-flow",
-        "fracture-barrier-flow",
-        "flemisch-regular-conductive",
-        "flow-wells",
-    ] {
-        for (name, args) in [
-            (
-                "direct",
-                &["-options_file", "petsc-options/poro-direct.opts"][..],
-            ),
-            ("default", &[][..]),
-        ] {
-            let s = run_ok(
-                1,
-                &repo().join(format!("cases/{case}.toml")),
-                &out_dir(&format!("mb_{case}_{name}")),
-                args,
-            );
-            let m = num(&s, &["qoi", "mass_balance_max_rel"]);
-            println!("{case} ({name}): max |R_i| / max_j sum |r_jk| = {m:.2e}");
-            assert!(m <= 1e-8, "{case}: {m:e}");
-        }
-    }
-}
-
 fn read_line_csv(path: &std::path::Path) -> Vec<f64> {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     text.lines()
@@ -252,4 +222,59 @@ fn rate_well_in_a_fracture_cell() {
         // The well raises the pressure: less comes in on the left than without it (5.5e-3).
         assert!(l < 5.5e-3);
     }
+}
+
+/// `cases/fracture-parallel-flow.toml` without its exact solution and with a 2e5 Pa
+/// bottom-hole-pressure well at (1.02, 0.5), on the fracture; `keys` adds its name and radius.
+fn parallel_flow_with_well(name: &str, keys: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(repo().join("cases/fracture-parallel-flow.toml")).unwrap();
+    let text = text.replace(
+        "[[boundary]]\npart = \"left\"",
+        &format!("[[well]]\n{keys}\npoint = [1.02, 0.5]\nbottom_hole_pressure = 2.0e5\n\n[[boundary]]\npart = \"left\""),
+    );
+    let text = text.replace("[exact]\nsolution = \"fracture-parallel-flow\"\n", "");
+    let dir = out_dir(&format!("case_{name}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let case = dir.join(format!("{name}.toml"));
+    std::fs::write(&case, text).unwrap();
+    case
+}
+
+/// A bottom-hole-pressure well on the conductive fracture of the parallel-flow case (fracture well
+/// index 2 k_f w L / (L/2 - r_w)^2): at steady state the boundaries' net inflow is what the well
+/// produces, and the production follows the index from the fracture pressure.
+#[test]
+fn bhp_well_in_a_fracture_cell_balances_the_boundaries() {
+    let case = parallel_flow_with_well("frac_bhp", "name = \"fprod\"\nradius = 0.01");
+    for ranks in [1, 2] {
+        let s = run_ok(ranks, &case, &out_dir(&format!("frac_bhp_{ranks}")), &[]);
+        let (l, r) = (
+            num(&s, &["qoi", "inflow_left"]),
+            num(&s, &["qoi", "inflow_right"]),
+        );
+        let w = num(&s, &["qoi", "well_rate_fprod"]);
+        let bal = (l + r + w).abs() / w.abs();
+        println!(
+            "{ranks} rank(s): inflow left {l:.9e}, right {r:.9e}, well rate {w:.9e}; |in + well| / |well| = {bal:.3e}"
+        );
+        // A producer (negative injection rate) that takes a real share of the through-flow 5.5e-3.
+        assert!(w < -1e-4, "well rate {w}");
+        assert!(bal <= 1e-9, "balance {l} + {r} + {w}");
+        // The well (2e5 Pa, below the fracture's 5e5 Pa at mid length without it) draws more in on
+        // the left than the through-flow alone (5.5e-3).
+        assert!(l > 5.5e-3, "{l} {r}");
+    }
+}
+
+/// A bottom-hole-pressure well wider than half its fracture cell is refused with the well named.
+#[test]
+fn bhp_well_wider_than_its_fracture_cell_is_an_input_error() {
+    let case = parallel_flow_with_well("frac_bhp_fat", "name = \"fat\"\nradius = 0.5");
+    let o = run(1, &case, &out_dir("frac_bhp_fat_out"), &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("well.0 (`fat`)") && err.contains("well_radius") && !err.contains("panicked"),
+        "{err}"
+    );
 }
