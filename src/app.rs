@@ -963,14 +963,11 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     Stage::pop()?;
 
     // Time loop.
-    let schedule: Vec<f64> = if flow_on {
-        case.time.schedule()
-    } else {
-        vec![case.time.end]
-    };
+    let mut stepper = crate::stepping::Stepper::new(&case.time, !flow_on);
     let outputs: Vec<f64> = case.time.output_times.clone();
-    let is_output = |t: f64, k: usize| -> bool {
-        k + 1 == schedule.len()
+    let t_end = case.time.end;
+    let is_output = |t: f64| -> bool {
+        t == t_end
             || outputs.is_empty()
             || outputs
                 .iter()
@@ -1063,7 +1060,6 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         )))
     };
 
-    let mut t_now = 0.0;
     let mut step_index = 0usize;
     let record = |t: f64,
                   fs: &Fieldset,
@@ -1160,67 +1156,81 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             emit(0.0, &fs, &mut pvd, &mut out_index, &mut t_output)?;
         }
     }
-    for (k, &t_target) in schedule.iter().enumerate() {
-        // Sub-step with cutting: halve on failure, up to 12 times.
-        let mut dt = t_target - t_now;
-        let mut cuts = 0;
+    let failure: Option<String> = 'time: {
         let mut newton = 0;
         let mut krylov = 0;
-        while t_now < t_target - 1e-12 * t_target.abs().max(1e-300) {
-            let step_dt = if flow_on {
-                dt.min(t_target - t_now)
+        while !stepper.done() {
+            let t_start = stepper.time();
+            let step = stepper.propose();
+            let (step_dt, step_end) = if flow_on {
+                (step, t_start + step)
             } else {
-                0.0
+                (0.0, t_end)
             };
-            match solve_step(
-                step_dt,
-                if flow_on { t_now + step_dt } else { t_target },
-                &mut x,
-                &mut snes,
-                &mut gather,
-            )? {
+            match solve_step(step_dt, step_end, &mut x, &mut snes, &mut gather)? {
                 Some((n, kr, res)) => {
                     newton += n;
                     krylov += kr;
                     final_residual = res;
-                    t_now = if flow_on { t_now + step_dt } else { t_target };
+                    let acc = stepper.accept(step, n, kr);
+                    if flow_on {
+                        summary.dt_history.push(step);
+                    }
+                    if !acc.closes_step {
+                        continue;
+                    }
+                    step_index += 1;
+                    summary.record_step(newton as u64, krylov as u64);
+                    let of = stepper
+                        .planned_steps()
+                        .map(|n| format!("/{n}"))
+                        .unwrap_or_default();
+                    rep.progress(&format!(
+                        "step {step_index}{of}: t = {:.4e} s, dt = {step:.3e} s, Newton {newton}, Krylov {krylov}, |R| = {final_residual:.3e}",
+                        acc.t
+                    ));
+                    newton = 0;
+                    krylov = 0;
+                    let output_now =
+                        acc.on_target && is_output(acc.t) || !acc.on_target && outputs.is_empty();
+                    if exact.is_some() || output_now {
+                        let fs = gather_fields(world, &mesh, &part, &dofs, rank, &x)?;
+                        record(acc.t, &fs, &mut summary, &mut qoi_history);
+                        if case.output.vtu && output_now {
+                            emit(acc.t, &fs, &mut pvd, &mut out_index, &mut t_output)?;
+                        }
+                    }
+                    if step_index >= case::MAX_STEPS && !stepper.done() {
+                        break 'time Some(format!(
+                            "stopped at t = {:e} s after {step_index} steps, the most a run may take; increase time.dt_min or time.grow; outputs written so far are kept in {}",
+                            acc.t,
+                            out_dir.display()
+                        ));
+                    }
                 }
                 None => {
-                    cuts += 1;
-                    if cuts > 12 || !flow_on {
-                        let msg = format!(
-                            "step {} to t = {t_target:e} s failed after {cuts} step cuts ({}); outputs written so far are kept in {}",
-                            k + 1,
+                    if let Err(g) = stepper.reject(step) {
+                        break 'time Some(format!(
+                            "step {} from t = {:e} s (dt = {:e} s) failed after {} step cuts ({}): {}; outputs written so far are kept in {}",
+                            step_index + 1,
+                            g.t,
+                            g.dt,
+                            g.cuts,
                             reasons.last().cloned().unwrap_or_default(),
+                            g.why,
                             out_dir.display()
-                        );
-                        summary.status = msg.clone();
-                        if rank == 0 {
-                            let _ = summary.write(&out_dir.join("summary.json"));
-                        }
-                        return Err(AppError::Run(msg));
+                        ));
                     }
-                    dt *= 0.5;
-                    rep.progress(&format!("  step cut: retrying with dt = {dt:e} s"));
+                    rep.progress(&format!(
+                        "  step cut: retrying from t = {t_start:e} s with dt = {:e} s",
+                        stepper.propose()
+                    ));
                 }
             }
         }
-        step_index += 1;
-        summary.record_step(newton as u64, krylov as u64);
-        rep.progress(&format!(
-            "step {}/{}: t = {t_target:.4e} s, Newton {newton}, Krylov {krylov}, |R| = {final_residual:.3e}",
-            step_index,
-            schedule.len()
-        ));
-        let output_now = is_output(t_target, k);
-        if exact.is_some() || output_now {
-            let fs = gather_fields(world, &mesh, &part, &dofs, rank, &x)?;
-            record(t_target, &fs, &mut summary, &mut qoi_history);
-            if case.output.vtu && output_now {
-                emit(t_target, &fs, &mut pvd, &mut out_index, &mut t_output)?;
-            }
-        }
-    }
+        None
+    };
+    summary.step_cuts = stepper.total_cuts as u64;
     let pc_setup = petsc::event_time("PCSetUp", stage_solve).unwrap_or(0.0);
 
     let (nu, np) = dofs.field_counts();
@@ -1278,6 +1288,9 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     if let Some(f) = Options::get_string("-options_file").ok().flatten() {
         summary.solver.options_files.push(f);
     }
+    if let Some(msg) = &failure {
+        summary.status = msg.clone();
+    }
     if rank == 0 {
         summary.write(&out_dir.join("summary.json")).map_err(|e| {
             AppError::Run(format!(
@@ -1285,6 +1298,11 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 out_dir.join("summary.json").display()
             ))
         })?;
+    }
+    if let Some(msg) = failure {
+        drop(snes);
+        drop(is_keep);
+        return Err(AppError::Run(msg));
     }
     let mut dof_text = format!("{nu} u");
     if flow_on {

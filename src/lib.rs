@@ -18,4 +18,5 @@ pub mod petsc;
 pub mod physics;
 pub mod scene;
 pub mod solver;
+pub mod stepping;
 pub mod system;

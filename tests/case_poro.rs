@@ -591,6 +591,7 @@ fn schedule_examples() {
         growth: 1.0,
         max_step: None,
         output_times: vec![],
+        adaptive: None,
     };
     assert_eq!(base.schedule(), [0.25, 0.5, 0.75, 1.0]);
     let t = case::Time {

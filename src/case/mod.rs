@@ -442,7 +442,37 @@ pub struct Time {
     pub max_step: Option<f64>,
     /// s, strictly increasing, in (0, end]; empty = output every step.
     pub output_times: Vec<f64>,
+    /// Adaptive step control (`time.adaptive = true`); `None` = the fixed schedule.
+    pub adaptive: Option<Adaptive>,
 }
+
+/// Adaptive time-step control: the first step is the schedule's first step; a step that fails
+/// (Newton or Krylov failure, domain error) is retried with `cut` times its length, and after an
+/// easy step (at most `easy_newton` Newton and `easy_krylov` Krylov iterations, no cut) the next
+/// step is `grow` times longer, within `[dt_min, dt_max]`. Output times are hit exactly. A step
+/// that would have to be shorter than `dt_min` stops the run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Adaptive {
+    /// s, > 0, <= dt_max.
+    pub dt_min: f64,
+    /// s, > 0 (default `max_step` when given, else `end`).
+    pub dt_max: f64,
+    /// > 1.
+    pub grow: f64,
+    /// In (0, 1).
+    pub cut: f64,
+    /// >= 1.
+    pub easy_newton: usize,
+    /// >= 1; `None` = no Krylov limit.
+    pub easy_krylov: Option<usize>,
+}
+
+/// Defaults of the adaptive controller.
+pub const DEFAULT_GROW: f64 = 1.5;
+pub const DEFAULT_CUT: f64 = 0.5;
+pub const DEFAULT_EASY_NEWTON: usize = 3;
+/// Default `dt_min` as a fraction of the first step.
+pub const DEFAULT_DT_MIN_FRACTION: f64 = 1e-6;
 
 /// A line along which the pressure is sampled (`[[output.line]]`).
 #[derive(Debug, Clone, PartialEq)]

@@ -162,6 +162,13 @@ pub(crate) struct RawTime {
     pub growth: Option<f64>,
     pub max_step: Option<f64>,
     pub output_times: Option<Vec<f64>>,
+    pub adaptive: Option<bool>,
+    pub dt_min: Option<f64>,
+    pub dt_max: Option<f64>,
+    pub grow: Option<f64>,
+    pub cut: Option<f64>,
+    pub easy_newton: Option<i64>,
+    pub easy_krylov: Option<i64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -23,6 +23,17 @@ impl Time {
         self.schedule_limited(usize::MAX).unwrap_or_default()
     }
 
+    /// The nominal first step: `first_step`, or `end / steps`, capped by `max_step`.
+    pub fn initial_step(&self) -> f64 {
+        let dt = self
+            .first_step
+            .unwrap_or(self.end / self.steps.max(1) as f64);
+        match self.max_step {
+            Some(m) if m > 0.0 => dt.min(m),
+            _ => dt,
+        }
+    }
+
     /// The schedule, or `None` when it has more than `limit` steps (or `end` is not a positive
     /// finite number).
     pub(crate) fn schedule_limited(&self, limit: usize) -> Option<Vec<f64>> {
@@ -133,6 +144,7 @@ mod tests {
             growth: 1.0,
             max_step: None,
             output_times: Vec::new(),
+            adaptive: None,
         }
     }
 

@@ -405,6 +405,13 @@ pub(crate) static TIME: TableSchema = TableSchema {
             "an array of numbers (s)",
             "[1.0, 10.0, 100.0]",
         ),
+        f("adaptive", Kind::Bool, false, "a boolean", "true"),
+        f("dt_min", Kind::Float, false, "a number (s)", "1.0e-6"),
+        f("dt_max", Kind::Float, false, "a number (s)", "10.0"),
+        f("grow", Kind::Float, false, "a number > 1", "1.5"),
+        f("cut", Kind::Float, false, "a number in (0, 1)", "0.5"),
+        f("easy_newton", Kind::Int, false, "an integer >= 1", "3"),
+        f("easy_krylov", Kind::Int, false, "an integer >= 1", "50"),
     ],
 };
 

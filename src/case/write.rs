@@ -255,6 +255,17 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
                 .collect(),
         ),
     );
+    if let Some(a) = &case.time.adaptive {
+        time.insert("adaptive".into(), V::Boolean(true));
+        time.insert("dt_min".into(), V::Float(a.dt_min));
+        time.insert("dt_max".into(), V::Float(a.dt_max));
+        time.insert("grow".into(), V::Float(a.grow));
+        time.insert("cut".into(), V::Float(a.cut));
+        time.insert("easy_newton".into(), V::Integer(a.easy_newton as i64));
+        if let Some(k) = a.easy_krylov {
+            time.insert("easy_krylov".into(), V::Integer(k as i64));
+        }
+    }
     root.insert("time".into(), V::Table(time));
 
     let mut output = Table::new();

@@ -81,6 +81,13 @@ pub struct Summary {
     /// Number of Jacobian assemblies over the run (a linear scene with a constant step: 1 per distinct step length).
     #[serde(default)]
     pub jacobian_assemblies: u64,
+    /// Accepted step lengths (s) in order, sub-steps after cuts included (the undrained step at
+    /// t = 0 is not listed); empty for a static solve.
+    #[serde(default)]
+    pub dt_history: Vec<f64>,
+    /// Failed attempts that were cut (and retried, unless the run stopped).
+    #[serde(default)]
+    pub step_cuts: u64,
     pub mesh: MeshInfo,
     pub solver: SolverInfo,
     /// "ok", or the message of the failure.
