@@ -301,7 +301,10 @@ mod tests {
         // halves; far fewer steps than the 100 of fixed stepping.
         assert!(steps.len() < 20, "{steps:?}");
         let d: Vec<f64> = steps.iter().map(|x| x.1).collect();
-        assert!((d[0] - 0.1).abs() < 1e-15 && (d[1] - 0.125).abs() < 1e-15, "{d:?}");
+        assert!(
+            (d[0] - 0.1).abs() < 1e-15 && (d[1] - 0.125).abs() < 1e-15,
+            "{d:?}"
+        );
         assert!((d[2] - 0.125).abs() < 1e-15 && d[3] > d[2], "{d:?}");
         // No sliver: every step before a target is at least half the nominal step there.
         assert!(d.iter().all(|&x| x > 0.02), "{d:?}");

@@ -159,7 +159,10 @@ fn a_run_that_cannot_go_on_stops_and_keeps_its_outputs() {
     // Both accepted steps were written, listed in a valid PVD; no temporary files are left.
     let times = pvd_times(&out, "diffusion-square.pvd");
     assert_eq!(times.len(), 2, "{times:?}");
-    assert!(times[0] == 5e-5 && (times[1] - 1.5e-4).abs() < 1e-18, "{times:?}");
+    assert!(
+        times[0] == 5e-5 && (times[1] - 1.5e-4).abs() < 1e-18,
+        "{times:?}"
+    );
     let mut files: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

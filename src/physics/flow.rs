@@ -77,7 +77,7 @@ pub enum FlowError {
         part: u32,
     },
     /// Two neighbouring circumcentres in the wrong order along the face normal.
-    #[error("cells {cells:?} across edge {nodes:?}: circumcentre distance along the face normal is {distance:e} m < 0, the mesh is not Delaunay (flip the edge or use CellCentre::Centroid)")]
+    #[error("cells {cells:?} across edge {nodes:?}: circumcentre distance along the face normal is {distance:e} m < 0, the mesh is not Delaunay (flip the edge, or set `cell_centre = \"centroid\"` under [flow])")]
     NotDelaunay {
         cells: [CellId; 2],
         nodes: [NodeId; 2],
