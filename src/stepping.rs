@@ -225,13 +225,9 @@ mod tests {
 
     fn time(end: f64, steps: usize, outputs: Vec<f64>, adaptive: Option<Adaptive>) -> Time {
         Time {
-            end,
-            steps,
-            first_step: None,
-            growth: 1.0,
-            max_step: None,
             output_times: outputs,
             adaptive,
+            ..Time::fixed(end, steps)
         }
     }
 

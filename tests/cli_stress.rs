@@ -70,13 +70,14 @@ fn bounds(c: &case::Case) -> Option<(f64, f64)> {
 
 /// Runs one stress case and checks it (the mass balance to 1e-10 only when `strict_balance`);
 /// returns the summary.
-fn check(case_path: &Path, ranks: usize, strict_balance: bool) -> serde_json::Value {
+fn check(case_path: &Path, ranks: usize, strict_balance: bool, label: &str) -> serde_json::Value {
     let name = case_path
         .file_stem()
         .unwrap()
         .to_string_lossy()
         .into_owned();
-    let out = out_dir(&format!("stress_{name}_{ranks}"));
+    // Tests run in parallel: each has its own output directories.
+    let out = out_dir(&format!("stress_{label}_{name}_{ranks}"));
     let s = run_ok(ranks, case_path, &out, &[]);
     assert_eq!(s["status"], "ok", "{name}");
     all_finite(&s, &name);
@@ -144,7 +145,7 @@ fn every_stress_case_converges_with_finite_fields_balance_and_bounds() {
     let cases = stress_cases();
     assert!(cases.len() >= 10, "{cases:?}");
     for c in &cases {
-        check(c, 1, false);
+        check(c, 1, false, "all");
     }
 }
 
@@ -160,7 +161,7 @@ fn every_stress_case_converges_with_finite_fields_balance_and_bounds() {
 #[ignore = "finding: the local mass balance of high-contrast fracture scenes is round-off bound above 1e-10"]
 fn every_flow_stress_case_closes_the_mass_balance_to_1e_10() {
     for c in stress_cases() {
-        check(&c, 1, true);
+        check(&c, 1, true, "balance");
     }
 }
 
@@ -172,8 +173,8 @@ fn stress_cases_on_two_ranks() {
         "terzaghi-nu-0.499",
     ] {
         let path = repo().join(format!("cases/stress/{name}.toml"));
-        let s1 = check(&path, 1, false);
-        let s2 = check(&path, 2, false);
+        let s1 = check(&path, 1, false, "ranks");
+        let s2 = check(&path, 2, false, "ranks");
         assert_eq!(s1["dofs"], s2["dofs"], "{name}");
         // Printed, not asserted: at the 1e12 contrast the two partitions differ at the round-off
         // level of the balance (measured 1.2e-7 relative in inflow_left, see the ignored test).

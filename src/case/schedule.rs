@@ -7,6 +7,19 @@ use super::Time;
 pub(crate) const SNAP: f64 = 1e-9;
 
 impl Time {
+    /// `steps` equal steps to `end`, no output times, no cap, not adaptive.
+    pub fn fixed(end: f64, steps: usize) -> Time {
+        Time {
+            end,
+            steps,
+            first_step: None,
+            growth: 1.0,
+            max_step: None,
+            output_times: Vec::new(),
+            adaptive: None,
+        }
+    }
+
     /// The step end times `t_1 < t_2 < ... < t_N = end` (the first step starts at `t = 0`).
     ///
     /// - Fixed steps (`first_step` absent): the grid `k * end / steps`.
@@ -137,15 +150,7 @@ mod tests {
     use super::*;
 
     fn time(end: f64, steps: usize) -> Time {
-        Time {
-            end,
-            steps,
-            first_step: None,
-            growth: 1.0,
-            max_step: None,
-            output_times: Vec::new(),
-            adaptive: None,
-        }
+        Time::fixed(end, steps)
     }
 
     #[test]

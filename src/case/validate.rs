@@ -705,15 +705,7 @@ fn singular_check(
 
 fn time(ctx: &Ctx, t: Option<RawTime>) -> Result<Time, CaseError> {
     let Some(t) = t else {
-        return Ok(Time {
-            end: 1.0,
-            steps: 1,
-            first_step: None,
-            growth: 1.0,
-            max_step: None,
-            output_times: Vec::new(),
-            adaptive: None,
-        });
+        return Ok(Time::fixed(1.0, 1));
     };
     let end = positive(ctx, "time.end", t.end.unwrap_or(1.0), " in s")?;
     let steps = t.steps.unwrap_or(1);
