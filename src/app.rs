@@ -990,6 +990,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     let mut qoi_history: Vec<(f64, BTreeMap<String, f64>)> = Vec::new();
     let mut final_residual = 0.0;
     let mut mass_balance: f64 = 0.0;
+    // Newton and Krylov iterations of failed (cut) attempts.
+    let mut failed_iterations = (0usize, 0usize);
 
     // One solve of a step of length dt from the current state; returns (newton, krylov) or None on failure.
     let mut solve_step = |dt: f64,
@@ -1034,6 +1036,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         let ksp_reason = snes.ksp()?.converged_reason()?;
         reasons.push(format!("SNES {} / KSP {}", report.reason, ksp_reason));
         if !report.converged || ksp_reason.starts_with("DIVERGED") || !res.is_finite() {
+            failed_iterations.0 += report.newton_iterations;
+            failed_iterations.1 += report.krylov_iterations;
             x.copy_from(&backup)?;
             return Ok(None);
         }
@@ -1231,6 +1235,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         None
     };
     summary.step_cuts = stepper.total_cuts as u64;
+    summary.failed_newton_iterations = failed_iterations.0 as u64;
+    summary.failed_krylov_iterations = failed_iterations.1 as u64;
     let pc_setup = petsc::event_time("PCSetUp", stage_solve).unwrap_or(0.0);
 
     let (nu, np) = dofs.field_counts();

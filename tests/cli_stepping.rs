@@ -117,6 +117,8 @@ fn adaptive_cuts_and_retries_a_krylov_failure() {
     // Every failed attempt was a Krylov failure and was cut; every accepted step converged.
     assert_eq!(failed, cuts, "{reasons:?}");
     assert_eq!(reasons.len(), dts.len() + cuts);
+    // The work of the failed attempts is counted apart: each ran into the 60-iteration limit.
+    assert_eq!(num(&s, &["failed_krylov_iterations"]) as usize, 60 * cuts);
     // The controller grew past the failing step length and came back below it.
     assert!(dts.iter().all(|&d| d < 2e-4), "{dts:?}");
     assert!(dts.iter().any(|&d| d >= 5e-5), "{dts:?}");

@@ -88,6 +88,11 @@ pub struct Summary {
     /// Failed attempts that were cut (and retried, unless the run stopped).
     #[serde(default)]
     pub step_cuts: u64,
+    /// Newton and Krylov iterations spent in the failed attempts (not in the totals above).
+    #[serde(default)]
+    pub failed_newton_iterations: u64,
+    #[serde(default)]
+    pub failed_krylov_iterations: u64,
     pub mesh: MeshInfo,
     pub solver: SolverInfo,
     /// "ok", or the message of the failure.
