@@ -7,6 +7,19 @@ use super::Time;
 pub(crate) const SNAP: f64 = 1e-9;
 
 impl Time {
+    /// `steps` equal steps to `end`, no output times, no cap, not adaptive.
+    pub fn fixed(end: f64, steps: usize) -> Time {
+        Time {
+            end,
+            steps,
+            first_step: None,
+            growth: 1.0,
+            max_step: None,
+            output_times: Vec::new(),
+            adaptive: None,
+        }
+    }
+
     /// The step end times `t_1 < t_2 < ... < t_N = end` (the first step starts at `t = 0`).
     ///
     /// - Fixed steps (`first_step` absent): the grid `k * end / steps`.
@@ -21,6 +34,17 @@ impl Time {
     /// A validated case has at most [`super::MAX_STEPS`] steps.
     pub fn schedule(&self) -> Vec<f64> {
         self.schedule_limited(usize::MAX).unwrap_or_default()
+    }
+
+    /// The nominal first step: `first_step`, or `end / steps`, capped by `max_step`.
+    pub fn initial_step(&self) -> f64 {
+        let dt = self
+            .first_step
+            .unwrap_or(self.end / self.steps.max(1) as f64);
+        match self.max_step {
+            Some(m) if m > 0.0 => dt.min(m),
+            _ => dt,
+        }
     }
 
     /// The schedule, or `None` when it has more than `limit` steps (or `end` is not a positive
@@ -126,14 +150,7 @@ mod tests {
     use super::*;
 
     fn time(end: f64, steps: usize) -> Time {
-        Time {
-            end,
-            steps,
-            first_step: None,
-            growth: 1.0,
-            max_step: None,
-            output_times: Vec::new(),
-        }
+        Time::fixed(end, steps)
     }
 
     #[test]
