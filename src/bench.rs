@@ -178,12 +178,12 @@ pub struct Ladder {
     pub points: Vec<Point>,
 }
 
-fn line_of(text: &str, offset: usize) -> usize {
+pub(crate) fn line_of(text: &str, offset: usize) -> usize {
     let end = offset.min(text.len());
     text.get(..end).unwrap_or(text).matches('\n').count() + 1
 }
 
-fn one_line(s: &str) -> String {
+pub(crate) fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
@@ -210,7 +210,7 @@ fn value_text(v: &toml::Value) -> String {
 }
 
 /// Merges `over` into `base` (same key: `over` wins, position kept).
-fn merge(base: &mut Vec<(String, String)>, over: &[(String, String)]) {
+pub(crate) fn merge(base: &mut Vec<(String, String)>, over: &[(String, String)]) {
     for (k, v) in over {
         match base.iter_mut().find(|(bk, _)| bk == k) {
             Some(slot) => slot.1 = v.clone(),
@@ -219,7 +219,7 @@ fn merge(base: &mut Vec<(String, String)>, over: &[(String, String)]) {
     }
 }
 
-fn sets_of(t: &toml::Table) -> Vec<(String, String)> {
+pub(crate) fn sets_of(t: &toml::Table) -> Vec<(String, String)> {
     let mut flat = Vec::new();
     flatten("", t, &mut flat);
     flat.iter()
@@ -536,7 +536,7 @@ pub fn command_line(exe: &str, p: &Point, out: &Path) -> Vec<String> {
     c
 }
 
-fn shell_quote(s: &str) -> String {
+pub(crate) fn shell_quote(s: &str) -> String {
     if !s.is_empty()
         && s.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_./=+:,@%".contains(c))
@@ -558,7 +558,7 @@ fn last_line(path: &Path) -> String {
         .to_string()
 }
 
-fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
+pub(crate) fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
     let dir = out.join(dir_name);
     let mut r = PointResult {
         point: p.clone(),

@@ -19,3 +19,4 @@ pub mod physics;
 pub mod scene;
 pub mod solver;
 pub mod system;
+pub mod validation;

@@ -11,6 +11,7 @@ USAGE:
     fracporo run CASE.toml [--out DIR] [--set KEY=VALUE ...] [PETSc options ...]
     mpirun -n N fracporo run CASE.toml ...
     fracporo bench LADDER.toml [--out DIR] [--ranks N] [--quick]
+    fracporo validate [ROWS.toml] [--out FILE] [--work DIR] [--ranks N] [--quick]
     fracporo --help | --version
 
 COMMANDS:
@@ -20,6 +21,10 @@ COMMANDS:
     bench     Run a ladder of points (benches/*.toml; format in benches/README.md), each as a
               child `fracporo run`; write DIR/work_precision.csv, .png and DIR/report.md.
               See `fracporo bench --help`.
+    validate  Run every validation case of a row list (default docs/validation-cases.toml), each
+              as a child `fracporo run`, and write the table of quantity, reference, our value,
+              error, mesh size, DOFs and run time (default docs/validation.md).
+              See `fracporo validate --help`.
 
 OPTIONS (after the case file, in any order):
     --out DIR            Output directory (default: the case's output.dir, else out/<case name>).
@@ -104,6 +109,7 @@ fn main() {
         }
         Some("run") => {}
         Some("bench") => std::process::exit(fracporo::bench::main(&rest[1..])),
+        Some("validate") => std::process::exit(fracporo::validation::main(&rest[1..])),
         Some(other) => {
             eprintln!("error: unknown command `{other}`; see `fracporo --help`");
             std::process::exit(2);

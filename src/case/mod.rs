@@ -9,11 +9,11 @@
 //! the key is in the file), the dotted key, the problem and the fix.
 
 mod fracture;
-mod locate;
+pub(crate) mod locate;
 mod overrides;
 mod raw;
 mod schedule;
-mod schema;
+pub(crate) mod schema;
 mod validate;
 mod write;
 
