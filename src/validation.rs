@@ -1296,6 +1296,18 @@ fn commit(ignore: &Path) -> String {
     )
 }
 
+/// ", on N cores with load average L (1 min) at the end": run times depend on what else ran.
+fn machine_load() -> String {
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|t| t.split_whitespace().next().map(str::to_string));
+    match load {
+        Some(l) => format!(", on {cores} cores with a 1-minute load average of {l} at the end"),
+        None => format!(", on {cores} cores"),
+    }
+}
+
 fn reproduce(args: &ValidateArgs) -> String {
     let q = |p: &Path| bench::shell_quote(&p.display().to_string());
     let mut s = format!("fracporo validate {} --out {}", q(&args.rows), q(&args.out));
@@ -1370,10 +1382,11 @@ fn write_markdown(
     );
     let _ = writeln!(
         m,
-        "Generated on {} at commit {} (fracporo {}).\n",
+        "Generated on {} at commit {} (fracporo {}){}.\n",
         utc_now(),
         commit(&args.out),
-        env!("CARGO_PKG_VERSION")
+        env!("CARGO_PKG_VERSION"),
+        machine_load()
     );
     let count = |f: &dyn Fn(&Verdict) -> bool| outs.iter().filter(|o| f(&o.verdict)).count();
     let _ = writeln!(
