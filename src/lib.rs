@@ -20,3 +20,4 @@ pub mod scene;
 pub mod solver;
 pub mod stepping;
 pub mod system;
+pub mod validation;
