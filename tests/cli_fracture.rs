@@ -1,6 +1,6 @@
 //! Discrete-fracture flow through the binary: exact fluxes with a conductive and a blocking
-//! fracture, a random network on 1 and 2 ranks, fracture output, and the error for fractures with
-//! mechanics (split-node mechanics is not there yet).
+//! fracture, a random network on 1 and 2 ranks, fracture output. Fracture mechanics:
+//! tests/cli_fracture_mechanics.rs.
 
 mod common;
 use common::*;
@@ -42,7 +42,7 @@ fn exact_fluxes_with_one_fracture_on_1_and_2_ranks() {
 #[test]
 fn fracture_cells_are_written_in_the_same_time_series() {
     let out = out_dir("frac_output");
-    run_ok(
+    let s = run_ok(
         1,
         &repo().join("cases/fracture-parallel-flow.toml"),
         &out,
@@ -56,7 +56,9 @@ fn fracture_cells_are_written_in_the_same_time_series() {
     let vtu = out.join("fracture-parallel-flow_0000_fractures.vtu");
     let pf = vtu_array(&vtu, "fracture_pressure");
     let types = std::fs::read_to_string(&vtu).unwrap();
-    assert!(types.contains("NumberOfCells=\"25\""));
+    let nf = num(&s, &["dofs", "pf"]) as usize;
+    assert!(nf > 10 && pf.len() == nf);
+    assert!(types.contains(&format!("NumberOfCells=\"{nf}\"")));
     // Pressure along a conductive fracture on the drop is linear: between the end values.
     assert!(pf.iter().all(|&p| (0.0..=1e6).contains(&p)));
 }
@@ -113,23 +115,6 @@ fn random_network_of_50_fractures_on_1_and_2_ranks() {
     assert!(num(&s1, &["dofs", "pf"]) > 50.0);
 }
 
-#[test]
-fn fractures_with_mechanics_are_refused_clearly() {
-    let text = std::fs::read_to_string(repo().join("cases/terzaghi.toml")).unwrap();
-    let text = text.replace("[[boundary]]\npart = \"bottom\"", "[[fracture]]\nname = \"f\"\npoints = [[0.02, 0.5], [0.08, 0.5]]\naperture = 1.0e-4\npermeability = 1.0e-10\n\n[[boundary]]\npart = \"bottom\"");
-    let dir = out_dir("case_frac_mech");
-    std::fs::create_dir_all(&dir).unwrap();
-    let case = dir.join("frac_mech.toml");
-    std::fs::write(&case, text).unwrap();
-    let o = run(1, &case, &out_dir("frac_mech_out"), &[]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("[[fracture]]") && err.contains("mechanics"),
-        "{err}"
-    );
-}
-
 fn read_line_csv(path: &std::path::Path) -> Vec<f64> {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     text.lines()
@@ -174,7 +159,7 @@ fn flemisch_regular_network_against_a_4x_refined_run() {
 #[test]
 fn fracture_flux_output_matches_the_parallel_flow_solution() {
     let out = out_dir("frac_flux");
-    run_ok(
+    let s = run_ok(
         1,
         &repo().join("cases/fracture-parallel-flow.toml"),
         &out,

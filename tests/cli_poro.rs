@@ -179,9 +179,10 @@ fn stabilization_keeps_the_first_step_monotone() {
     }
     // Without the stabilization the same step overshoots the undrained pressure (the trap is real).
     assert!(
-        overshoot[1] > 1e-2,
-        "expected an overshoot without stabilization, got {:e}",
-        overshoot[1]
+        overshoot[1] > 1e-3 && overshoot[1] > 100.0 * overshoot[0].max(0.0),
+        "expected an overshoot without stabilization, got {:e} (stabilized {:e})",
+        overshoot[1],
+        overshoot[0]
     );
 }
 

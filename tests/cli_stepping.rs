@@ -7,9 +7,16 @@ use common::*;
 use std::path::Path;
 
 /// The Krylov solver that fails at long steps only on `tests/data/diffusion-square.toml`: Jacobi
-/// preconditioned CG, at most 60 iterations. Measured: 30 iterations at dt = 5e-5 s, 47 at 1e-4 s,
-/// more than 60 at 2e-4 s (h^2/c = 2.5e-3 s).
-const WEAK_KRYLOV: [&str; 6] = ["-ksp_type", "cg", "-pc_type", "jacobi", "-ksp_max_it", "60"];
+/// preconditioned CG, at most 100 iterations. Measured: 53 iterations at dt = 5e-5 s, 78 at 1e-4 s,
+/// 126 at 2e-4 s (h^2/c = 2.5e-3 s).
+const WEAK_KRYLOV: [&str; 6] = [
+    "-ksp_type",
+    "cg",
+    "-pc_type",
+    "jacobi",
+    "-ksp_max_it",
+    "100",
+];
 
 fn diffusion() -> std::path::PathBuf {
     repo().join("tests/data/diffusion-square.toml")
@@ -117,8 +124,8 @@ fn adaptive_cuts_and_retries_a_krylov_failure() {
     // Every failed attempt was a Krylov failure and was cut; every accepted step converged.
     assert_eq!(failed, cuts, "{reasons:?}");
     assert_eq!(reasons.len(), dts.len() + cuts);
-    // The work of the failed attempts is counted apart: each ran into the 60-iteration limit.
-    assert_eq!(num(&s, &["failed_krylov_iterations"]) as usize, 60 * cuts);
+    // The work of the failed attempts is counted apart: each ran into the 100-iteration limit.
+    assert_eq!(num(&s, &["failed_krylov_iterations"]) as usize, 100 * cuts);
     // The controller grew past the failing step length and came back below it.
     assert!(dts.iter().all(|&d| d < 2e-4), "{dts:?}");
     assert!(dts.iter().any(|&d| d >= 5e-5), "{dts:?}");
