@@ -7,6 +7,11 @@
 //! on. Exit codes: 0 every point ran, 1 some point failed (or an output could not be written),
 //! 2 bad input (arguments, ladder file, missing case or recipe file).
 
+mod probe;
+mod report;
+
+pub use probe::{measure_bandwidth, triad_gbs, Bandwidth, Metrics, Probe};
+
 use crate::output::csv::{format_f64, write_csv_str};
 use crate::output::plot::{line_plot, Series, Style};
 use crate::output::summary::{Summary, WALL_TIME_KEYS};
@@ -24,12 +29,24 @@ fracporo bench - run a ladder of cases and write a work-precision report
 
 USAGE:
     fracporo bench LADDER.toml [--out DIR] [--ranks N] [--quick]
+    fracporo bench --all [--benches DIR] [--report FILE] [--out DIR] [--ranks N] [--quick]
+    fracporo bench LADDER.toml LADDER.toml ... --report FILE
+    fracporo bench --triad
 
 OPTIONS:
-    --out DIR     Output directory (default out/bench/<ladder name>); point k runs in DIR/point_k.
-    --ranks N     Run every point on N MPI ranks (overrides the ladder's `ranks`).
-    --quick       Only the first 2 points of each series.
-    -h, --help    This text.
+    --out DIR      Output directory (default out/bench/<ladder name>); point k runs in DIR/point_k.
+                   With several ladders: ladder x.toml runs in DIR/x (default out/bench).
+    --ranks N      Run every point on N MPI ranks (overrides the ladder's `ranks`).
+    --quick        Only the first 2 points of each series.
+    --all          Every *.toml ladder of the --benches directory (default benches), sorted.
+    --report FILE  One markdown report of all the ladders run (default DIR/performance.md), with
+                   each work-precision plot copied to FILE's directory/<FILE stem>/<ladder>.png,
+                   wall time per phase, peak memory, solver figures and 2-rank speed-ups, e.g.
+                   `fracporo bench --all --report docs/performance.md`.
+    --reuse        Run nothing: rebuild the CSV, plots and reports from the point directories
+                   (and DIR/bandwidth.txt) an earlier run with the same ladder and --out left.
+    --triad        Print the STREAM-triad bandwidth (1 and 2 threads) and exit.
+    -h, --help     This text.
 
 Writes DIR/work_precision.csv (one row per point), DIR/work_precision.png (log-log error against
 wall time), DIR/error_vs_dofs.png and DIR/report.md. Ladder format: benches/README.md.
@@ -43,6 +60,8 @@ pub struct BenchArgs {
     pub out: Option<PathBuf>,
     pub ranks: Option<u32>,
     pub quick: bool,
+    /// Rebuild the outputs from the point directories of an earlier run instead of running.
+    pub reuse: bool,
 }
 
 /// Parses the arguments after `bench`. `Ok(None)` means help was asked for.
@@ -74,6 +93,7 @@ pub fn parse_args(args: &[String]) -> Result<Option<BenchArgs>, String> {
         match key {
             "-h" | "--help" => return Ok(None),
             "--quick" => b.quick = true,
+            "--reuse" => b.reuse = true,
             "--out" => b.out = Some(take()?.into()),
             "--ranks" => {
                 let v = take()?;
@@ -86,7 +106,8 @@ pub fn parse_args(args: &[String]) -> Result<Option<BenchArgs>, String> {
             }
             _ if key.starts_with('-') => {
                 return Err(format!(
-                    "unknown option `{a}` for bench (options are --out, --ranks, --quick)"
+                    "unknown option `{a}` for bench (options are --out, --ranks, --quick, \
+                     --reuse, --all, --report, --benches, --triad)"
                 ))
             }
             _ if ladder.is_none() => ladder = Some(PathBuf::from(a)),
@@ -108,6 +129,8 @@ struct RawPoint {
     set: toml::Table,
     recipe: Option<String>,
     ranks: Option<u32>,
+    #[serde(default)]
+    options: Vec<String>,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -125,6 +148,8 @@ struct RawSeries {
     vary: toml::Table,
     combine: Option<String>,
     #[serde(default)]
+    options: Vec<String>,
+    #[serde(default)]
     points: Vec<RawPoint>,
 }
 
@@ -135,6 +160,8 @@ struct RawLadder {
     case: String,
     #[serde(default)]
     errors: Vec<String>,
+    #[serde(default)]
+    qoi_errors: Vec<String>,
     // Defaults for every series; a ladder without [[series]] is one series made of these.
     name: Option<String>,
     recipe: Option<String>,
@@ -146,6 +173,8 @@ struct RawLadder {
     #[serde(default)]
     vary: toml::Table,
     combine: Option<String>,
+    #[serde(default)]
+    options: Vec<String>,
     #[serde(default)]
     points: Vec<RawPoint>,
     #[serde(default)]
@@ -165,6 +194,8 @@ pub struct Point {
     /// PETSc options file, passed as `-options_file`.
     pub recipe: Option<String>,
     pub ranks: u32,
+    /// Extra PETSc options (after the recipe, so they win), e.g. `-log_view`.
+    pub options: Vec<String>,
 }
 
 /// A parsed ladder file.
@@ -174,6 +205,9 @@ pub struct Ladder {
     pub title: String,
     /// Error keys to plot (empty: every error key found in the summaries).
     pub errors: Vec<String>,
+    /// `qoi` keys whose error against the finest successful point of each series is added to the
+    /// errors as `<key>_vs_finest` (self-convergence, for scenes without an exact solution).
+    pub qoi_errors: Vec<String>,
     /// Every point, series after series, in file order.
     pub points: Vec<Point>,
 }
@@ -248,6 +282,7 @@ impl Ladder {
             steps: raw.steps.clone(),
             vary: raw.vary.clone(),
             combine: raw.combine.clone(),
+            options: raw.options.clone(),
             points: raw.points.clone(),
         };
         let has_own_points = defaults.sizes.is_some()
@@ -298,8 +333,10 @@ impl Ladder {
                 return Err(format!("{file}: `{where_}ranks` must be at least 1"));
             }
             let mut common = sets_of(&raw.set);
+            let mut options = raw.options.clone();
             if !where_.is_empty() {
                 merge(&mut common, &sets_of(&s.set));
+                options.extend(s.options.iter().cloned());
             }
             let combos = vary_points(s, file, where_)?;
             let mut k = 0;
@@ -313,6 +350,7 @@ impl Ladder {
                     sets,
                     recipe: recipe.clone(),
                     ranks,
+                    options: options.clone(),
                 });
                 k += 1;
             }
@@ -331,6 +369,7 @@ impl Ladder {
                     sets,
                     recipe: p.recipe.clone().or_else(|| recipe.clone()),
                     ranks: p.ranks.unwrap_or(ranks),
+                    options: options.iter().chain(&p.options).cloned().collect(),
                 });
                 k += 1;
             }
@@ -350,6 +389,7 @@ impl Ladder {
             file: file.to_string(),
             title,
             errors: raw.errors,
+            qoi_errors: raw.qoi_errors,
             points,
         })
     }
@@ -504,6 +544,8 @@ pub struct PointResult {
     /// Peak resident set of the largest process of the run (GNU time `%M`), kB.
     pub peak_rss_kb: Option<u64>,
     pub summary: Option<Summary>,
+    /// What the child's stdout says (PETSc `-log_view`, `-mat_view ::ascii_info`, hypre statistics).
+    pub probe: Probe,
 }
 
 const TIME_BIN: &str = "/usr/bin/time";
@@ -533,6 +575,7 @@ pub fn command_line(exe: &str, p: &Point, out: &Path) -> Vec<String> {
         c.push("-options_file".into());
         c.push(r.clone());
     }
+    c.extend(p.options.iter().cloned());
     c
 }
 
@@ -569,6 +612,7 @@ fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
         process_wall_s: 0.0,
         peak_rss_kb: None,
         summary: None,
+        probe: Probe::default(),
     };
     let _ = std::fs::remove_dir_all(&dir);
     if let Err(e) = std::fs::create_dir_all(&dir) {
@@ -616,19 +660,34 @@ fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
         }
     };
     r.exit_code = status.code();
+    // What `--reuse` reads back: the exit code (or "signal") and the driver's wall time.
+    let code = status
+        .code()
+        .map_or("signal".to_string(), |c| c.to_string());
+    let _ = std::fs::write(
+        dir.join("driver.txt"),
+        format!("{code} {}\n", format_f64(r.process_wall_s)),
+    );
+    collect_point(r, &dir, timed)
+}
+
+/// Fills a point's result from its directory: peak RSS, the failure message (from `stderr.txt`)
+/// or the summary and the probe of `stdout.txt`. `r.exit_code` must be set (`None`: a signal).
+fn collect_point(mut r: PointResult, dir: &Path, timed: bool) -> PointResult {
     if timed {
         // GNU time writes "Command exited with non-zero status N" before the value on failure.
-        r.peak_rss_kb = last_line(&rss_file).parse().ok();
+        r.peak_rss_kb = last_line(&dir.join("maxrss_kb.txt")).parse().ok();
     }
-    if !status.success() {
+    if r.exit_code != Some(0) {
         let why = last_line(&dir.join("stderr.txt"));
         let why = why.strip_prefix("error: ").unwrap_or(&why).to_string();
-        r.message = match status.code() {
+        r.message = match r.exit_code {
             Some(c) => format!("exit code {c}: {why}"),
             None => format!("killed by a signal: {why}"),
         };
         return r;
     }
+    r.probe = Probe::parse(&std::fs::read_to_string(dir.join("stdout.txt")).unwrap_or_default());
     let sp = dir.join("summary.json");
     match Summary::read(&sp) {
         Ok(s) if s.status == "ok" => {
@@ -642,6 +701,34 @@ fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
         Err(e) => r.message = format!("cannot read `{}`: {e}", sp.display()),
     }
     r
+}
+
+/// `--reuse`: the result of a point from the directory an earlier run left, without running it.
+fn reuse_point(p: &Point, dir_name: &str, out: &Path) -> PointResult {
+    let dir = out.join(dir_name);
+    let mut r = PointResult {
+        point: p.clone(),
+        dir: dir_name.to_string(),
+        ok: false,
+        message: String::new(),
+        exit_code: None,
+        process_wall_s: 0.0,
+        peak_rss_kb: None,
+        summary: None,
+        probe: Probe::default(),
+    };
+    let text = std::fs::read_to_string(dir.join("driver.txt")).unwrap_or_default();
+    let mut f = text.split_whitespace();
+    let (Some(code), Some(wall)) = (f.next(), f.next()) else {
+        r.message = format!(
+            "--reuse: `{}` has no earlier run (run without --reuse)",
+            dir.join("driver.txt").display()
+        );
+        return r;
+    };
+    r.exit_code = code.parse().ok();
+    r.process_wall_s = wall.parse().unwrap_or(0.0);
+    collect_point(r, &dir, dir.join("maxrss_kb.txt").is_file())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -679,8 +766,36 @@ fn total_dofs(s: &Summary) -> u64 {
     s.dofs.values().sum()
 }
 
-/// Writes the CSV; returns the header (for tests and the report).
-fn write_table(path: &Path, ladder: &Ladder, results: &[PointResult]) -> std::io::Result<()> {
+/// CSV columns from the point's [`Probe`] (empty when the ladder did not ask PETSc for them).
+const PROBE_COLUMNS: [&str; 6] = [
+    "mat_type",
+    "mat_rows",
+    "mat_bs",
+    "mat_nonzeros",
+    "amg_operator_complexity",
+    "amg_cycle_complexity",
+];
+
+/// CSV columns of the derived [`Metrics`], after the bandwidth that applies to the point.
+const METRIC_COLUMNS: [&str; 9] = [
+    "triad_gbs",
+    "krylov_per_newton_max",
+    "assembly_cells_per_s_per_core",
+    "rss_mb_per_mdof",
+    "iteration_bytes",
+    "bound_s",
+    "ksp_solve_s",
+    "solve_over_bound",
+    "matmult_over_bound",
+];
+
+/// Writes the CSV.
+fn write_table(
+    path: &Path,
+    ladder: &Ladder,
+    results: &[PointResult],
+    bw: Option<&Bandwidth>,
+) -> std::io::Result<()> {
     let sets = set_keys(results);
     let errs = error_keys(ladder, results);
     let mut header: Vec<String> = [
@@ -712,6 +827,13 @@ fn write_table(path: &Path, ladder: &Ladder, results: &[PointResult]) -> std::io
     header.extend(WALL_TIME_KEYS.iter().map(|k| format!("wall_{k}_s")));
     header.push("process_wall_s".into());
     header.push("peak_rss_kb".into());
+    header.extend(PROBE_COLUMNS.iter().map(|s| s.to_string()));
+    header.extend(
+        probe::EVENTS
+            .iter()
+            .flat_map(|e| [format!("ev_{e}_n"), format!("ev_{e}_s")]),
+    );
+    header.extend(METRIC_COLUMNS.iter().map(|s| s.to_string()));
     header.extend(errs.iter().cloned());
     header.push("message".into());
     let rows: Vec<Vec<String>> = results
@@ -752,6 +874,35 @@ fn write_table(path: &Path, ladder: &Ladder, results: &[PointResult]) -> std::io
             }
             row.push(format_f64(r.process_wall_s));
             row.push(r.peak_rss_kb.map_or(String::new(), |m| m.to_string()));
+            let pr = &r.probe;
+            let opt = |x: Option<f64>| x.map_or(String::new(), format_f64);
+            let int = |x: Option<u64>| x.map_or(String::new(), |v| v.to_string());
+            row.push(pr.mat_type.clone().unwrap_or_default());
+            row.push(int(pr.mat_rows));
+            row.push(int(pr.mat_bs));
+            row.push(int(pr.mat_nonzeros));
+            row.push(opt(pr.amg_operator_complexity));
+            row.push(opt(pr.amg_cycle_complexity));
+            for e in probe::EVENTS {
+                let ev = pr.event(e);
+                row.push(int(ev.map(|v| v.0)));
+                row.push(opt(ev.map(|v| v.1)));
+            }
+            let m = s.map(|s| Metrics::of(s, pr, r.peak_rss_kb, bw));
+            let m = m.unwrap_or_default();
+            row.push(opt(bw.map(|b| probe::bandwidth_for(b, p.ranks))));
+            for v in [
+                m.krylov_per_newton_max,
+                m.assembly_cells_per_s_per_core,
+                m.rss_mb_per_mdof,
+                m.iteration_bytes,
+                m.bound_s,
+                m.ksp_solve_s,
+                m.solve_over_bound,
+                m.matmult_over_bound,
+            ] {
+                row.push(opt(v));
+            }
             for key in &errs {
                 row.push(num(&|s| s.errors.get(key).copied()));
             }
@@ -956,18 +1107,72 @@ fn write_report(
     write_atomic(path, m.as_bytes())
 }
 
+/// A ladder that has run: what the reports need.
+#[derive(Debug, Clone)]
+pub struct LadderRun {
+    pub ladder: Ladder,
+    pub out: PathBuf,
+    pub results: Vec<PointResult>,
+    /// Streaming bandwidth measured just before the points ran.
+    pub bandwidth: Option<Bandwidth>,
+    /// Plot files in `out` and whether each was written.
+    pub plots: Vec<(&'static str, bool)>,
+    /// The command that reproduces this ladder.
+    pub reproduce: String,
+    /// 0 every point ran, 1 a point failed or an output could not be written.
+    pub code: i32,
+}
+
 /// Runs a ladder; returns the exit code.
 pub fn run(args: &BenchArgs) -> i32 {
+    match run_ladder(args) {
+        Ok(r) => r.code,
+        Err(code) => code,
+    }
+}
+
+/// Adds `<key>_vs_finest` = |q - q_finest| / |q_finest| to the errors of every successful point
+/// but the last of its series, for each `qoi_errors` key.
+fn add_qoi_errors(ladder: &Ladder, results: &mut [PointResult]) {
+    for key in &ladder.qoi_errors {
+        let name = format!("{key}_vs_finest");
+        for series in series_names(results) {
+            let idx: Vec<usize> = (0..results.len())
+                .filter(|&i| results[i].ok && results[i].point.series == series)
+                .filter(|&i| {
+                    let s = results[i].summary.as_ref();
+                    s.is_some_and(|s| s.qoi.contains_key(key))
+                })
+                .collect();
+            let Some((&last, rest)) = idx.split_last() else {
+                continue;
+            };
+            let q_ref = results[last].summary.as_ref().map_or(0.0, |s| s.qoi[key]);
+            if q_ref == 0.0 || !q_ref.is_finite() {
+                continue;
+            }
+            for &i in rest {
+                if let Some(s) = results[i].summary.as_mut() {
+                    let e = ((s.qoi[key] - q_ref) / q_ref).abs();
+                    s.errors.insert(name.clone(), e);
+                }
+            }
+        }
+    }
+}
+
+/// Runs a ladder and writes its CSV, plots and report; `Err(exit code)` when nothing ran.
+pub fn run_ladder(args: &BenchArgs) -> Result<LadderRun, i32> {
     let ladder = match Ladder::read(&args.ladder) {
         Ok(l) => l,
         Err(e) => {
             eprintln!("error: {e}");
-            return 2;
+            return Err(2);
         }
     };
     if let Err(e) = ladder.check_files() {
         eprintln!("error: {e}");
-        return 2;
+        return Err(2);
     }
     let points = ladder.selected(args.quick, args.ranks);
     let out = args.out.clone().unwrap_or_else(|| {
@@ -982,15 +1187,45 @@ pub fn run(args: &BenchArgs) -> i32 {
             "error: cannot create output directory `{}`: {e}",
             out.display()
         );
-        return 1;
+        return Err(1);
     }
     let exe = match std::env::current_exe() {
         Ok(p) => p.display().to_string(),
         Err(e) => {
             eprintln!("error: cannot locate the fracporo executable: {e}");
-            return 1;
+            return Err(1);
         }
     };
+    let bw_file = out.join("bandwidth.txt");
+    let earlier = std::fs::read_to_string(&bw_file).ok().and_then(|t| {
+        let v: Vec<f64> = t
+            .split_whitespace()
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        (v.len() >= 2).then(|| Bandwidth {
+            one: v[0],
+            two: v[1],
+            load: v.get(2).copied(),
+        })
+    });
+    let bandwidth = match earlier.filter(|_| args.reuse) {
+        Some(b) => b,
+        None => {
+            let b = measure_bandwidth();
+            let load = b.load.map_or(String::new(), format_f64);
+            let text = format!("{} {} {load}\n", format_f64(b.one), format_f64(b.two));
+            let _ = write_atomic(&bw_file, text.as_bytes());
+            b
+        }
+    };
+    eprintln!(
+        "bench: STREAM triad {:.2} GB/s (1 thread), {:.2} GB/s (2 threads){}",
+        bandwidth.one,
+        bandwidth.two,
+        bandwidth
+            .load
+            .map_or(String::new(), |l| format!(", load average {l:.2}"))
+    );
     let n = points.len();
     let mut results = Vec::with_capacity(n);
     for (k, p) in points.iter().enumerate() {
@@ -1002,7 +1237,11 @@ pub fn run(args: &BenchArgs) -> i32 {
             p.ranks,
             sets.join(" ")
         );
-        let r = run_point(&exe, p, &format!("point_{k}"), &out);
+        let r = if args.reuse {
+            reuse_point(p, &format!("point_{k}"), &out)
+        } else {
+            run_point(&exe, p, &format!("point_{k}"), &out)
+        };
         match (&r.summary, r.ok) {
             (Some(s), true) => {
                 let errs: Vec<String> = s
@@ -1019,7 +1258,10 @@ pub fn run(args: &BenchArgs) -> i32 {
                     errs.join(", ")
                 );
                 for key in &ladder.errors {
-                    if !s.errors.contains_key(key) {
+                    let derived = key
+                        .strip_suffix("_vs_finest")
+                        .is_some_and(|q| ladder.qoi_errors.iter().any(|k| k == q));
+                    if !derived && !s.errors.contains_key(key) {
                         eprintln!(
                             "warning: {}: point {k} has no `errors.{key}` in its summary",
                             ladder.file
@@ -1031,9 +1273,10 @@ pub fn run(args: &BenchArgs) -> i32 {
         }
         results.push(r);
     }
+    add_qoi_errors(&ladder, &mut results);
     let mut code = if results.iter().any(|r| !r.ok) { 1 } else { 0 };
     let csv = out.join("work_precision.csv");
-    if let Err(e) = write_table(&csv, &ladder, &results) {
+    if let Err(e) = write_table(&csv, &ladder, &results, Some(&bandwidth)) {
         eprintln!("error: cannot write `{}`: {e}", csv.display());
         code = 1;
     }
@@ -1077,6 +1320,7 @@ pub fn run(args: &BenchArgs) -> i32 {
     if args.quick {
         reproduce.push_str(" --quick");
     }
+
     let report = out.join("report.md");
     if let Err(e) = write_report(&report, &ladder, &results, &reproduce, &plots, &out) {
         eprintln!("error: cannot write `{}`: {e}", report.display());
@@ -1088,11 +1332,43 @@ pub fn run(args: &BenchArgs) -> i32 {
         results.len(),
         out.display()
     );
-    code
+    Ok(LadderRun {
+        ladder,
+        out,
+        results,
+        bandwidth: Some(bandwidth),
+        plots,
+        reproduce,
+        code,
+    })
 }
 
 /// Entry point for `fracporo bench ARGS...`; returns the exit code.
 pub fn main(args: &[String]) -> i32 {
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        print!("{HELP}");
+        return 0;
+    }
+    if args.iter().any(|a| a == "--triad") {
+        if args.len() > 1 {
+            eprintln!("error: `--triad` takes no other argument");
+            return 2;
+        }
+        return report::print_triad();
+    }
+    // --all, --report or --benches: every ladder into one markdown report.
+    let multi = args
+        .iter()
+        .any(|a| a == "--all" || a.starts_with("--report") || a.starts_with("--benches"));
+    if multi {
+        return match report::parse_all(args) {
+            Ok(a) => report::run_all(&a),
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        };
+    }
     // Several ladder files run one after the other (each into its own directory); the worst exit
     // code wins. Options apply to all of them.
     let ladders: Vec<usize> = (0..args.len())

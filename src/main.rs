@@ -11,6 +11,7 @@ USAGE:
     fracporo run CASE.toml [--out DIR] [--set KEY=VALUE ...] [PETSc options ...]
     mpirun -n N fracporo run CASE.toml ...
     fracporo bench LADDER.toml [--out DIR] [--ranks N] [--quick]
+    fracporo bench --all [--report docs/performance.md] [--quick]
     fracporo --help | --version
 
 COMMANDS:
@@ -19,6 +20,7 @@ COMMANDS:
               errors against the exact solution when the case has one).
     bench     Run a ladder of points (benches/*.toml; format in benches/README.md), each as a
               child `fracporo run`; write DIR/work_precision.csv, .png and DIR/report.md.
+              `--all` runs every benches/*.toml into one report (docs/performance.md).
               See `fracporo bench --help`.
 
 OPTIONS (after the case file, in any order):

@@ -264,3 +264,160 @@ fn a_point_runs_on_2_ranks_under_mpirun() {
     let s = summary(&out.join("point_0"));
     assert_eq!(num(&s, &["ranks"]), 2.0);
 }
+
+/// PNG colour type byte of the IHDR chunk (3 = indexed).
+fn png_colour_type(path: &Path) -> u8 {
+    let bytes = std::fs::read(path).unwrap_or_else(|_| panic!("{} written", path.display()));
+    assert_eq!(&bytes[1..4], b"PNG");
+    bytes[25]
+}
+
+#[test]
+fn all_ladders_of_a_directory_make_one_report_with_solver_figures() {
+    let dir = out_dir("bench_all");
+    let benches = dir.join("benches");
+    let case = |c: &str| format!("{:?}", repo().join(c).display().to_string());
+    write_ladder(
+        &benches,
+        "a-elastic.toml",
+        &format!(
+            "title = \"elastic probe\"\ncase = {}\nerrors = [\"displacement_l2_rel\"]\n\
+             options = [\"-log_view\", \"-mat_view\", \"::ascii_info\", \
+             \"-pc_hypre_boomeramg_print_statistics\"]\n\
+             [[series]]\nname = \"one\"\nsizes = [0.1, 0.05, 0.025]\n\
+             [[series]]\nname = \"two\"\nranks = 2\nsizes = [0.1]\n",
+            case("cases/elastic-mms.toml")
+        ),
+    );
+    write_ladder(
+        &benches,
+        "b-fracture.toml",
+        &format!(
+            "case = {}\nqoi_errors = [\"inflow_left\"]\nerrors = [\"inflow_left_vs_finest\"]\n\
+             set = {{ \"flow.cell_centre\" = \"centroid\" }}\nsizes = [0.22, 0.11]\n",
+            case("cases/fracture-parallel-flow.toml")
+        ),
+    );
+    std::fs::write(benches.join("README.md"), "not a ladder").unwrap();
+    std::fs::create_dir_all(benches.join("cases")).unwrap();
+    let out = dir.join("out");
+    let report = out.join("docs/perf.md");
+    std::fs::create_dir_all(report.parent().unwrap()).unwrap();
+    let notes = "<!-- notes: hand-written, kept when this file is regenerated -->\nMY NOTES\n\
+                 <!-- end of notes -->";
+    std::fs::write(&report, format!("old text\n{notes}\nold tail\n")).unwrap();
+    let args = [
+        "--all",
+        "--quick",
+        "--benches",
+        benches.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ];
+    let o = bench(&args);
+    assert!(o.status.success(), "{}", show(&o));
+    let text = std::fs::read_to_string(&report).expect("report written");
+    assert!(text.contains(notes), "notes kept:\n{text}");
+    assert!(!text.contains("old text"), "{text}");
+    assert!(text.contains("fracporo bench --all --benches"), "{text}");
+    assert!(
+        text.contains("## elastic probe") && text.contains("## b-fracture"),
+        "{text}"
+    );
+    assert!(text.contains("## Scale summary"), "{text}");
+    for png in ["a-elastic.png", "b-fracture.png"] {
+        let p = out.join("docs/perf").join(png);
+        assert!(text.contains(&format!("](perf/{png})")), "{png} linked");
+        assert_eq!(png_colour_type(&p), 3, "{png} is paletted");
+        let (w, h, _) = decode_png(&p);
+        assert_eq!((w, h), (1000, 700));
+        assert!(std::fs::metadata(&p).unwrap().len() < 60_000, "{png} small");
+    }
+    // Quick: 2 points of series "one", 1 of "two"; the probe columns come from PETSc's output.
+    let (header, rows) = read_csv(&out.join("a-elastic/work_precision.csv"));
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        assert_eq!(col(&header, r, "status"), "ok");
+        let nnz: u64 = col(&header, r, "mat_nonzeros").parse().unwrap();
+        let dofs: u64 = col(&header, r, "dofs").parse().unwrap();
+        assert!(
+            nnz > 5 * dofs && nnz < 40 * dofs,
+            "nnz {nnz} for {dofs} DOFs"
+        );
+        assert_eq!(col(&header, r, "mat_bs"), "2");
+        let oc: f64 = col(&header, r, "amg_operator_complexity").parse().unwrap();
+        let cc: f64 = col(&header, r, "amg_cycle_complexity").parse().unwrap();
+        assert!(oc >= 1.0 && cc >= oc, "complexities {oc} {cc}");
+        assert_eq!(col(&header, r, "ev_FpJacobian_n"), "1");
+        for c in ["ev_KSPSolve_s", "bound_s", "solve_over_bound", "triad_gbs"] {
+            let v: f64 = col(&header, r, c).parse().unwrap();
+            assert!(v > 0.0 && v.is_finite(), "{c} = {v}");
+        }
+        let its: f64 = col(&header, r, "krylov_iterations").parse().unwrap();
+        let kn: f64 = col(&header, r, "krylov_per_newton_max").parse().unwrap();
+        assert_eq!(kn, its, "one Newton step");
+    }
+    assert_eq!(col(&header, &rows[0], "mat_type"), "seqaij");
+    assert_eq!(col(&header, &rows[2], "mat_type"), "mpiaij");
+    assert_eq!(
+        col(&header, &rows[0], "mat_nonzeros"),
+        col(&header, &rows[2], "mat_nonzeros"),
+        "same mesh on 1 and 2 ranks"
+    );
+    assert!(text.contains("| 0 / 2 | two |"), "speed-up row:\n{text}");
+    // Self-convergence: the coarse point has an error against the finest, the finest none.
+    let (header, rows) = read_csv(&out.join("b-fracture/work_precision.csv"));
+    assert_eq!(rows.len(), 2);
+    let e: f64 = col(&header, &rows[0], "inflow_left_vs_finest")
+        .parse()
+        .unwrap();
+    assert!(e > 0.0 && e < 0.1, "{e}");
+    assert_eq!(col(&header, &rows[1], "inflow_left_vs_finest"), "");
+    assert_eq!(
+        col(&header, &rows[1], "mat_nonzeros"),
+        "",
+        "no -mat_view asked"
+    );
+
+    // --reuse rebuilds everything from the point directories without running anything.
+    let csv_a = std::fs::read_to_string(out.join("a-elastic/work_precision.csv")).unwrap();
+    let summary0 = out.join("a-elastic/point_0/summary.json");
+    let mtime = |p: &Path| std::fs::metadata(p).unwrap().modified().unwrap();
+    let before = mtime(&summary0);
+    std::fs::remove_file(&report).unwrap();
+    let mut reuse = args.to_vec();
+    reuse.push("--reuse");
+    let o = bench(&reuse);
+    assert!(o.status.success(), "{}", show(&o));
+    assert_eq!(mtime(&summary0), before, "no point ran again");
+    let again = std::fs::read_to_string(&report).expect("report rebuilt");
+    assert!(again.contains("## elastic probe") && again.contains("| 0 / 2 | two |"));
+    assert_eq!(
+        std::fs::read_to_string(out.join("a-elastic/work_precision.csv")).unwrap(),
+        csv_a,
+        "the same CSV from the same point directories"
+    );
+}
+
+#[test]
+fn triad_prints_a_bandwidth_and_bad_ladder_directory_is_an_input_error() {
+    let o = bench(&["--triad"]);
+    assert!(o.status.success(), "{}", show(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let gbs: Vec<f64> = text
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    assert!(text.contains("GB/s on 1 thread"), "{text}");
+    assert!(gbs.iter().any(|g| *g > 0.1), "{text}");
+    let o = bench(&["--all", "--benches", "no/such/benches"]);
+    assert_eq!(o.status.code(), Some(2), "{}", show(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no/such/benches") && err.contains("--benches"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}

@@ -207,3 +207,54 @@ fn command_line_arguments() {
     assert!(a(&["l.toml", "m.toml"]).unwrap_err().contains("m.toml"));
     assert!(a(&["l.toml", "-x"]).unwrap_err().contains("-x"));
 }
+
+#[test]
+fn petsc_options_accumulate_and_qoi_errors_parse() {
+    let l = Ladder::parse(
+        "case = \"c.toml\"\nqoi_errors = [\"inflow_left\"]\nerrors = [\"inflow_left_vs_finest\"]\n\
+         options = [\"-log_view\"]\n\
+         [[series]]\nname = \"a\"\nsizes = [0.1]\n\
+         [[series]]\nname = \"b\"\noptions = [\"-mat_type\", \"baij\"]\nsizes = [0.1]\n\
+         [[series.points]]\nset = { mesh.size = 0.05 }\noptions = [\"-ksp_monitor\"]\n",
+        "o.toml",
+    )
+    .unwrap();
+    assert_eq!(l.qoi_errors, ["inflow_left"]);
+    assert_eq!(l.points[0].options, ["-log_view"]);
+    assert_eq!(l.points[1].options, ["-log_view", "-mat_type", "baij"]);
+    assert_eq!(
+        l.points[2].options,
+        ["-log_view", "-mat_type", "baij", "-ksp_monitor"]
+    );
+    // The options follow the recipe on the child's command line, so they win.
+    let line = fracporo::bench::command_line("fp", &l.points[1], std::path::Path::new("o"));
+    assert_eq!(&line[line.len() - 3..], ["-log_view", "-mat_type", "baij"]);
+    let e = Ladder::parse(
+        "case = \"c\"\noptions = \"-log_view\"\nsizes = [0.1]\n",
+        "o.toml",
+    );
+    assert!(e.unwrap_err().contains("o.toml"));
+}
+
+#[test]
+fn the_scale_ladders_ask_petsc_for_the_solver_figures() {
+    let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    for name in ["scale-elastic-mms", "scale-four-fractures"] {
+        let l = Ladder::read(&repo.join(format!("benches/{name}.toml"))).unwrap();
+        for p in &l.points {
+            for o in [
+                "-log_view",
+                "-mat_view",
+                "-pc_hypre_boomeramg_print_statistics",
+            ] {
+                assert!(p.options.iter().any(|x| x == o), "{name}: {o} missing");
+            }
+        }
+        assert!(
+            l.points.iter().any(|p| p.ranks == 2),
+            "{name}: a 2-rank series"
+        );
+        // Quick form: the two smallest meshes of each series.
+        assert!(l.selected(true, None).len() <= 6);
+    }
+}

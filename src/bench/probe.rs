@@ -1,0 +1,360 @@
+//! What a bench point's stdout says about the solve (when the ladder passes `-log_view`,
+//! `-mat_view ::ascii_info` and hypre's `..._pc_hypre_boomeramg_print_statistics`), the
+//! STREAM-triad bandwidth of this machine, and the memory-bandwidth bound of a Krylov solve.
+
+use std::collections::BTreeMap;
+use std::hint::black_box;
+use std::time::Instant;
+
+/// PETSc `-log_view` events the bench reads (count and max time over ranks, summed over stages).
+pub const EVENTS: [&str; 6] = [
+    "MatMult",
+    "PCSetUp",
+    "PCApply",
+    "KSPSolve",
+    "FpJacobian",
+    "FpResidual",
+];
+
+/// Facts parsed from one run's stdout. Every field is `None` when the output did not have it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Probe {
+    /// Event name -> (calls, seconds), summed over the `-log_view` stages.
+    pub events: BTreeMap<String, (u64, f64)>,
+    /// The largest matrix of `-mat_view ::ascii_info`: type, rows, block size, non-zeros.
+    pub mat_type: Option<String>,
+    pub mat_rows: Option<u64>,
+    pub mat_bs: Option<u64>,
+    pub mat_nonzeros: Option<u64>,
+    /// hypre BoomerAMG complexities of the first hierarchy printed (`print_statistics`).
+    pub amg_operator_complexity: Option<f64>,
+    pub amg_cycle_complexity: Option<f64>,
+}
+
+fn after<'a>(line: &'a str, key: &str) -> Option<&'a str> {
+    line.find(key).map(|i| &line[i + key.len()..])
+}
+
+fn leading_number<T: std::str::FromStr>(s: &str) -> Option<T> {
+    let s = s.trim_start();
+    let end = s
+        .find(|c: char| !(c.is_ascii_digit() || ".eE+-".contains(c)))
+        .unwrap_or(s.len());
+    s[..end].parse().ok()
+}
+
+impl Probe {
+    /// Parses PETSc/hypre text output (rank 0's stdout).
+    pub fn parse(text: &str) -> Probe {
+        let mut p = Probe::default();
+        let mut in_log = false;
+        let mut cur_type: Option<String> = None;
+        let mut cur_rows: Option<u64> = None;
+        let mut cur_bs: Option<u64> = None;
+        let mut in_complexity = false;
+        for line in text.lines() {
+            let t = line.trim();
+            if t.starts_with("Event                Count") {
+                in_log = true;
+            }
+            if in_log {
+                let f: Vec<&str> = t.split_whitespace().collect();
+                if f.len() > 4 && EVENTS.contains(&f[0]) {
+                    if let (Ok(n), Ok(s)) = (f[1].parse::<u64>(), f[3].parse::<f64>()) {
+                        let e = p.events.entry(f[0].to_string()).or_insert((0, 0.0));
+                        e.0 += n;
+                        e.1 += s;
+                    }
+                }
+            }
+            if let Some(v) = t.strip_prefix("type: ") {
+                cur_type = Some(v.trim().to_string());
+                cur_rows = None;
+                cur_bs = None;
+            }
+            if t.starts_with("rows=") {
+                cur_rows = after(t, "rows=").and_then(leading_number);
+                cur_bs = after(t, "bs=").and_then(leading_number).or(Some(1));
+            }
+            if let Some(v) = after(t, "total: nonzeros=") {
+                let nnz: Option<u64> = leading_number(v);
+                if nnz > p.mat_nonzeros {
+                    p.mat_nonzeros = nnz;
+                    p.mat_type = cur_type.clone();
+                    p.mat_rows = cur_rows;
+                    p.mat_bs = cur_bs;
+                }
+            }
+            if t.starts_with("Complexity:") {
+                // hypre prints the set-up block (grid, operator, memory) and then the solver
+                // block (grid, operator, cycle); the first hierarchy's values are kept.
+                in_complexity = p.amg_cycle_complexity.is_none();
+            }
+            if in_complexity {
+                if let Some(v) = after(t, "operator = ") {
+                    if p.amg_operator_complexity.is_none() {
+                        p.amg_operator_complexity = leading_number(v);
+                    }
+                }
+                if let Some(v) = after(t, "cycle = ") {
+                    p.amg_cycle_complexity = leading_number(v);
+                    in_complexity = false;
+                }
+            }
+        }
+        p
+    }
+
+    /// (calls, seconds) of an event, if `-log_view` printed it.
+    pub fn event(&self, name: &str) -> Option<(u64, f64)> {
+        self.events.get(name).copied()
+    }
+
+    /// Bytes one pass over the matrix reads: AIJ 12 per non-zero (value + column index) plus the
+    /// row pointers; BAIJ with block size b: 8 per non-zero plus 4 per block and the block-row
+    /// pointers.
+    pub fn matrix_bytes(&self) -> Option<f64> {
+        let (nnz, rows) = (self.mat_nonzeros? as f64, self.mat_rows? as f64);
+        let bs = self.mat_bs.unwrap_or(1).max(1) as f64;
+        let blocked = self.mat_type.as_deref().is_some_and(|t| t.contains("baij"));
+        Some(if blocked {
+            8.0 * nnz + 4.0 * nnz / (bs * bs) + 4.0 * (rows / bs + 1.0)
+        } else {
+            12.0 * nnz + 4.0 * (rows + 1.0)
+        })
+    }
+
+    /// Lower bound of the bytes moved by one MatMult: the matrix, x read, y written.
+    pub fn matmult_bytes(&self) -> Option<f64> {
+        Some(self.matrix_bytes()? + 16.0 * self.mat_rows? as f64)
+    }
+
+    /// Lower bound of the bytes moved by one preconditioned Krylov iteration: one MatMult; with a
+    /// hypre hierarchy the V-cycle's smoother sweeps (cycle complexity) and one residual per level
+    /// (operator complexity) over matrices of the same bytes per non-zero as the fine AIJ matrix;
+    /// and 10 vectors of the fine size (the Krylov method's dots and updates).
+    pub fn iteration_bytes(&self) -> Option<f64> {
+        let passes = match (self.amg_cycle_complexity, self.amg_operator_complexity) {
+            (Some(c), Some(o)) => 1.0 + c + o,
+            _ => 1.0,
+        };
+        let aij = 12.0 * self.mat_nonzeros? as f64 + 4.0 * self.mat_rows? as f64;
+        Some(self.matrix_bytes()? + (passes - 1.0) * aij + 80.0 * self.mat_rows? as f64)
+    }
+}
+
+/// STREAM triad `a[i] = b[i] + s c[i]` on `threads` threads, each on its own arrays of `n`
+/// doubles; best of `reps` repetitions. Returns GB/s (10^9 bytes, 24 bytes per element and
+/// thread: two reads and one write, write-allocate not counted, as STREAM does).
+pub fn triad_gbs(n: usize, threads: usize, reps: usize) -> f64 {
+    let threads = threads.max(1);
+    let mut best = f64::INFINITY;
+    let mut arrays: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = (0..threads)
+        .map(|_| (vec![0.0; n], vec![1.0; n], vec![2.0; n]))
+        .collect();
+    for rep in 0..reps.max(1) {
+        let s = 3.0 + rep as f64 * 1e-3;
+        let barrier = std::sync::Barrier::new(threads);
+        let times: Vec<f64> = std::thread::scope(|scope| {
+            let handles: Vec<_> = arrays
+                .iter_mut()
+                .map(|(a, b, c)| {
+                    let barrier = &barrier;
+                    scope.spawn(move || {
+                        barrier.wait();
+                        let t0 = Instant::now();
+                        for ((ai, bi), ci) in a.iter_mut().zip(b.iter()).zip(c.iter()) {
+                            *ai = bi + s * ci;
+                        }
+                        black_box(&a[..]);
+                        t0.elapsed().as_secs_f64()
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("triad thread"))
+                .collect()
+        });
+        let slowest = times.iter().cloned().fold(0.0, f64::max);
+        best = best.min(slowest);
+    }
+    let check: f64 = arrays.iter().map(|(a, _, _)| a[n / 2]).sum();
+    black_box(check);
+    24.0 * n as f64 * threads as f64 / best / 1e9
+}
+
+/// The machine's streaming bandwidth, measured now.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bandwidth {
+    /// GB/s of one thread and of two threads together.
+    pub one: f64,
+    pub two: f64,
+    /// 1-minute load average when measured (`/proc/loadavg`), if readable.
+    pub load: Option<f64>,
+}
+
+/// Elements per array of the measurement: 3 arrays of 4 Mi doubles (96 MiB per thread), far
+/// beyond the caches.
+pub const TRIAD_N: usize = 4 << 20;
+
+/// Measures [`Bandwidth`] (about a second).
+pub fn measure_bandwidth() -> Bandwidth {
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()));
+    Bandwidth {
+        one: triad_gbs(TRIAD_N, 1, 10),
+        two: triad_gbs(TRIAD_N, 2, 10),
+        load,
+    }
+}
+
+/// Figures of one successful point, derived from its summary, its [`Probe`], its peak memory and
+/// the bandwidth measured in the same bench run. `None` where an input is missing.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Metrics {
+    /// Largest Krylov iterations per Newton iteration of any step.
+    pub krylov_per_newton_max: Option<f64>,
+    /// Triangles per second per core of one Jacobian assembly (`FpJacobian`, max over ranks).
+    pub assembly_cells_per_s_per_core: Option<f64>,
+    /// Peak resident set of the largest process per million DOFs (MB).
+    pub rss_mb_per_mdof: Option<f64>,
+    /// Bytes of one Krylov iteration ([`Probe::iteration_bytes`]).
+    pub iteration_bytes: Option<f64>,
+    /// Bandwidth bound of the solve: iteration bytes x Krylov iterations / bandwidth (s).
+    pub bound_s: Option<f64>,
+    /// `KSPSolve` time (s) and its ratio to the bound.
+    pub ksp_solve_s: Option<f64>,
+    pub solve_over_bound: Option<f64>,
+    /// Time of one MatMult over its own bandwidth bound.
+    pub matmult_over_bound: Option<f64>,
+}
+
+/// The bandwidth that applies to a run on `ranks` processes (GB/s): one thread's, or two threads'
+/// together for two or more ranks (this machine has two cores).
+pub fn bandwidth_for(bw: &Bandwidth, ranks: u32) -> f64 {
+    if ranks >= 2 {
+        bw.two
+    } else {
+        bw.one
+    }
+}
+
+impl Metrics {
+    pub fn of(
+        s: &crate::output::summary::Summary,
+        probe: &Probe,
+        peak_rss_kb: Option<u64>,
+        bw: Option<&Bandwidth>,
+    ) -> Metrics {
+        let mut m = Metrics::default();
+        m.krylov_per_newton_max = s
+            .krylov_per_step
+            .iter()
+            .zip(&s.newton_per_step)
+            .filter(|(_, n)| **n > 0)
+            .map(|(k, n)| *k as f64 / *n as f64)
+            .reduce(f64::max);
+        let ranks = s.ranks.max(1);
+        if let Some((n, t)) = probe
+            .event("FpJacobian")
+            .filter(|(n, t)| *n > 0 && *t > 0.0)
+        {
+            let per_assembly = t / n as f64;
+            m.assembly_cells_per_s_per_core =
+                Some(s.mesh.cells as f64 / ranks as f64 / per_assembly);
+        }
+        let dofs: u64 = s.dofs.values().sum();
+        if let Some(kb) = peak_rss_kb.filter(|_| dofs > 0) {
+            m.rss_mb_per_mdof = Some(kb as f64 / 1024.0 / (dofs as f64 / 1e6));
+        }
+        m.iteration_bytes = probe.iteration_bytes();
+        m.ksp_solve_s = probe.event("KSPSolve").map(|e| e.1);
+        if let Some(bw) = bw {
+            let gbs = bandwidth_for(bw, ranks) * 1e9;
+            m.bound_s = m
+                .iteration_bytes
+                .map(|b| b * s.krylov_iterations as f64 / gbs);
+            m.solve_over_bound = match (m.ksp_solve_s, m.bound_s) {
+                (Some(t), Some(b)) if b > 0.0 => Some(t / b),
+                _ => None,
+            };
+            if let (Some((n, t)), Some(b)) = (probe.event("MatMult"), probe.matmult_bytes()) {
+                if n > 0 && b > 0.0 {
+                    m.matmult_over_bound = Some(t / n as f64 / (b / gbs));
+                }
+            }
+        }
+        m
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LOG: &str = "\
+Mat Object: 1 MPI process
+  type: seqaij
+  rows=9322, cols=9322, bs=2
+  total: nonzeros=121820, allocated nonzeros=128316
+Mat Object: 1 MPI process
+  type: hypre
+  rows=9322, cols=9322
+     Complexity:    grid = 1.455911
+                operator = 2.519946
+                memory = 2.861863
+     Complexity:    grid = 1.455911
+                operator = 2.519946
+                   cycle = 5.039760
+Event                Count      Time (sec)     Flop
+--- Event Stage 0: Main Stage
+--- Event Stage 3: Solve
+MatMult               10 1.0 1.2897e-01 1.0 3.83e+07 1.0 0.0e+00 0.0e+00 0.0e+00  3 62
+FpJacobian             1 1.0 3.1189e-01 1.0 3.13e+06 1.0 0.0e+00 0.0e+00 0.0e+00  6  5
+--- Event Stage 4: Output
+MatMult                2 1.0 1.0e-02 1.0 3.83e+07 1.0 0.0e+00 0.0e+00 0.0e+00  3 62
+";
+
+    #[test]
+    fn parses_log_view_mat_info_and_hypre_statistics() {
+        let p = Probe::parse(LOG);
+        assert_eq!(p.mat_type.as_deref(), Some("seqaij"));
+        assert_eq!(
+            (p.mat_rows, p.mat_bs, p.mat_nonzeros),
+            (Some(9322), Some(2), Some(121820))
+        );
+        assert_eq!(p.amg_operator_complexity, Some(2.519946));
+        assert_eq!(p.amg_cycle_complexity, Some(5.03976));
+        let (n, t) = p.event("MatMult").unwrap();
+        assert_eq!(n, 12);
+        assert!((t - 0.13897).abs() < 1e-12);
+        assert_eq!(p.event("FpJacobian"), Some((1, 0.31189)));
+        assert_eq!(p.event("PCApply"), None);
+        let aij = 12.0 * 121820.0 + 4.0 * 9323.0;
+        assert_eq!(p.matrix_bytes(), Some(aij));
+        let it = p.iteration_bytes().unwrap();
+        let expect = aij + (5.03976 + 2.519946) * (12.0 * 121820.0 + 4.0 * 9322.0) + 80.0 * 9322.0;
+        assert!((it - expect).abs() < 1e-6 * expect, "{it} {expect}");
+    }
+
+    #[test]
+    fn baij_counts_one_index_per_block() {
+        let p = Probe {
+            mat_type: Some("seqbaij".into()),
+            mat_rows: Some(100),
+            mat_bs: Some(2),
+            mat_nonzeros: Some(1000),
+            ..Default::default()
+        };
+        assert_eq!(p.matrix_bytes(), Some(8000.0 + 1000.0 + 4.0 * 51.0));
+        assert!(Probe::parse("nothing here").matrix_bytes().is_none());
+    }
+
+    #[test]
+    fn triad_gives_a_positive_finite_bandwidth() {
+        let g = triad_gbs(1 << 16, 2, 2);
+        assert!(g.is_finite() && g > 0.0, "{g}");
+    }
+}
