@@ -64,6 +64,14 @@ pub struct BenchArgs {
     pub reuse: bool,
 }
 
+/// The value of `--ranks`: a positive integer.
+fn parse_ranks(v: &str) -> Result<u32, String> {
+    v.parse()
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| format!("`--ranks {v}`: expected a positive integer"))
+}
+
 /// Parses the arguments after `bench`. `Ok(None)` means help was asked for.
 pub fn parse_args(args: &[String]) -> Result<Option<BenchArgs>, String> {
     let mut b = BenchArgs::default();
@@ -95,15 +103,7 @@ pub fn parse_args(args: &[String]) -> Result<Option<BenchArgs>, String> {
             "--quick" => b.quick = true,
             "--reuse" => b.reuse = true,
             "--out" => b.out = Some(take()?.into()),
-            "--ranks" => {
-                let v = take()?;
-                let n: u32 = v
-                    .parse()
-                    .ok()
-                    .filter(|n| *n >= 1)
-                    .ok_or_else(|| format!("`--ranks {v}`: expected a positive integer"))?;
-                b.ranks = Some(n);
-            }
+            "--ranks" => b.ranks = Some(parse_ranks(&take()?)?),
             _ if key.starts_with('-') => {
                 return Err(format!(
                     "unknown option `{a}` for bench (options are --out, --ranks, --quick, \
@@ -548,6 +548,23 @@ pub struct PointResult {
     pub probe: Probe,
 }
 
+impl PointResult {
+    /// A point that has not run (yet): failed, with no message.
+    fn new(p: &Point, dir_name: &str) -> PointResult {
+        PointResult {
+            point: p.clone(),
+            dir: dir_name.to_string(),
+            ok: false,
+            message: String::new(),
+            exit_code: None,
+            process_wall_s: 0.0,
+            peak_rss_kb: None,
+            summary: None,
+            probe: Probe::default(),
+        }
+    }
+}
+
 const TIME_BIN: &str = "/usr/bin/time";
 
 /// The child command line (program first) for a point, without the `/usr/bin/time` wrapper.
@@ -603,17 +620,7 @@ fn last_line(path: &Path) -> String {
 
 fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
     let dir = out.join(dir_name);
-    let mut r = PointResult {
-        point: p.clone(),
-        dir: dir_name.to_string(),
-        ok: false,
-        message: String::new(),
-        exit_code: None,
-        process_wall_s: 0.0,
-        peak_rss_kb: None,
-        summary: None,
-        probe: Probe::default(),
-    };
+    let mut r = PointResult::new(p, dir_name);
     let _ = std::fs::remove_dir_all(&dir);
     if let Err(e) = std::fs::create_dir_all(&dir) {
         r.message = format!("cannot create `{}`: {e}", dir.display());
@@ -706,17 +713,7 @@ fn collect_point(mut r: PointResult, dir: &Path, timed: bool) -> PointResult {
 /// `--reuse`: the result of a point from the directory an earlier run left, without running it.
 fn reuse_point(p: &Point, dir_name: &str, out: &Path) -> PointResult {
     let dir = out.join(dir_name);
-    let mut r = PointResult {
-        point: p.clone(),
-        dir: dir_name.to_string(),
-        ok: false,
-        message: String::new(),
-        exit_code: None,
-        process_wall_s: 0.0,
-        peak_rss_kb: None,
-        summary: None,
-        probe: Probe::default(),
-    };
+    let mut r = PointResult::new(p, dir_name);
     let text = std::fs::read_to_string(dir.join("driver.txt")).unwrap_or_default();
     let mut f = text.split_whitespace();
     let (Some(code), Some(wall)) = (f.next(), f.next()) else {

@@ -248,14 +248,16 @@ impl Metrics {
         peak_rss_kb: Option<u64>,
         bw: Option<&Bandwidth>,
     ) -> Metrics {
-        let mut m = Metrics::default();
-        m.krylov_per_newton_max = s
-            .krylov_per_step
-            .iter()
-            .zip(&s.newton_per_step)
-            .filter(|(_, n)| **n > 0)
-            .map(|(k, n)| *k as f64 / *n as f64)
-            .reduce(f64::max);
+        let mut m = Metrics {
+            krylov_per_newton_max: s
+                .krylov_per_step
+                .iter()
+                .zip(&s.newton_per_step)
+                .filter(|(_, n)| **n > 0)
+                .map(|(k, n)| *k as f64 / *n as f64)
+                .reduce(f64::max),
+            ..Default::default()
+        };
         let ranks = s.ranks.max(1);
         if let Some((n, t)) = probe
             .event("FpJacobian")

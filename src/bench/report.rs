@@ -9,6 +9,7 @@ use super::{
     measure_bandwidth, plot_keys, run_ladder, shell_quote, total_dofs, BenchArgs, LadderRun,
     Metrics, PointResult,
 };
+use crate::output::summary::WALL_TIME_KEYS;
 use crate::output::write_atomic;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -64,15 +65,7 @@ pub fn parse_all(args: &[String]) -> Result<AllArgs, String> {
             "--benches" => a.benches = take()?.into(),
             "--out" => a.out = take()?.into(),
             "--report" => report = Some(PathBuf::from(take()?)),
-            "--ranks" => {
-                let v = take()?;
-                let n = v
-                    .parse::<u32>()
-                    .ok()
-                    .filter(|n| *n >= 1)
-                    .ok_or_else(|| format!("`--ranks {v}`: expected a positive integer"))?;
-                a.ranks = Some(n);
-            }
+            "--ranks" => a.ranks = Some(super::parse_ranks(&take()?)?),
             _ if key.starts_with('-') => {
                 return Err(format!(
                     "unknown option `{arg}` for bench (options are --all, --benches, --report, \
@@ -203,7 +196,7 @@ pub fn print_triad() -> i32 {
     let b = measure_bandwidth();
     println!(
         "STREAM triad (3 x {} MiB per thread): {:.2} GB/s on 1 thread, {:.2} GB/s on 2 threads{}",
-        super::probe::TRIAD_N * 8 >> 20,
+        (super::probe::TRIAD_N * 8) >> 20,
         b.one,
         b.two,
         b.load
@@ -371,15 +364,8 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
             s.map_or(String::new(), |s| total_dofs(s).to_string()),
             opt(mt.krylov_per_newton_max, 1),
         ];
-        for key in [
-            "mesh",
-            "partition",
-            "assembly",
-            "preconditioner_setup",
-            "solve",
-            "output",
-            "total",
-        ] {
+        // The phases, then the total (WALL_TIME_KEYS starts with it).
+        for key in WALL_TIME_KEYS[1..].iter().chain(&WALL_TIME_KEYS[..1]) {
             row.push(opt(wall(r, key), 3));
         }
         row.push(opt(r.peak_rss_kb.map(|kb| kb as f64 / 1024.0), 0));
