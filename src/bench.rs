@@ -162,6 +162,8 @@ struct RawLadder {
     errors: Vec<String>,
     #[serde(default)]
     qoi_errors: Vec<String>,
+    #[serde(default)]
+    interleave: bool,
     // Defaults for every series; a ladder without [[series]] is one series made of these.
     name: Option<String>,
     recipe: Option<String>,
@@ -208,6 +210,10 @@ pub struct Ladder {
     /// `qoi` keys whose error against the finest successful point of each series is added to the
     /// errors as `<key>_vs_finest` (self-convergence, for scenes without an exact solution).
     pub qoi_errors: Vec<String>,
+    /// Run the first point of every series, then the second of every series, and so on, so that
+    /// the points compared across series run close together in time (on a shared machine the
+    /// load drifts).
+    pub interleave: bool,
     /// Every point, series after series, in file order.
     pub points: Vec<Point>,
 }
@@ -390,6 +396,7 @@ impl Ladder {
             title,
             errors: raw.errors,
             qoi_errors: raw.qoi_errors,
+            interleave: raw.interleave,
             points,
         })
     }
@@ -402,17 +409,22 @@ impl Ladder {
         Ladder::parse(&text, &file)
     }
 
-    /// The points to run: `quick` keeps the first 2 of each series, `ranks` overrides every
-    /// point's rank count.
+    /// The points to run, in order: `quick` keeps the first 2 of each series, `ranks` overrides
+    /// every point's rank count; with `interleave` the k-th points of all series run together.
     pub fn selected(&self, quick: bool, ranks: Option<u32>) -> Vec<Point> {
-        self.points
+        let mut v: Vec<Point> = self
+            .points
             .iter()
             .filter(|p| !quick || p.index_in_series < 2)
             .map(|p| Point {
                 ranks: ranks.unwrap_or(p.ranks),
                 ..p.clone()
             })
-            .collect()
+            .collect();
+        if self.interleave {
+            v.sort_by_key(|p| p.index_in_series); // stable: the series order is kept
+        }
+        v
     }
 
     /// Checks that every case and recipe file exists (relative paths from the current directory).
@@ -543,6 +555,11 @@ pub struct PointResult {
     pub process_wall_s: f64,
     /// Peak resident set of the largest process of the run (GNU time `%M`), kB.
     pub peak_rss_kb: Option<u64>,
+    /// CPU time (user + system) of the run and its processes (GNU time), s.
+    pub cpu_s: Option<f64>,
+    /// CPU time over (elapsed time x ranks): the share of a core each rank got (1 = a whole
+    /// core; well below 1 on a machine loaded by other work).
+    pub cpu_per_rank: Option<f64>,
     pub summary: Option<Summary>,
     /// What the child's stdout says (PETSc `-log_view`, `-mat_view ::ascii_info`, hypre statistics).
     pub probe: Probe,
@@ -559,6 +576,8 @@ impl PointResult {
             exit_code: None,
             process_wall_s: 0.0,
             peak_rss_kb: None,
+            cpu_s: None,
+            cpu_per_rank: None,
             summary: None,
             probe: Probe::default(),
         }
@@ -566,6 +585,8 @@ impl PointResult {
 }
 
 const TIME_BIN: &str = "/usr/bin/time";
+/// GNU time's output in a point directory: peak RSS (kB), elapsed, user and system time (s).
+const TIME_FILE: &str = "time.txt";
 
 /// The child command line (program first) for a point, without the `/usr/bin/time` wrapper.
 pub fn command_line(exe: &str, p: &Point, out: &Path) -> Vec<String> {
@@ -640,11 +661,15 @@ fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
         }
     };
     let line = command_line(exe, p, &dir);
-    let rss_file = dir.join("maxrss_kb.txt");
+    let time_file = dir.join(TIME_FILE);
     let timed = Path::new(TIME_BIN).is_file();
     let mut cmd = if timed {
         let mut c = Command::new(TIME_BIN);
-        c.arg("-f").arg("%M").arg("-o").arg(&rss_file).args(&line);
+        c.arg("-f")
+            .arg("%M %e %U %S")
+            .arg("-o")
+            .arg(&time_file)
+            .args(&line);
         c
     } else {
         let mut c = Command::new(&line[0]);
@@ -673,7 +698,11 @@ fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
         .map_or("signal".to_string(), |c| c.to_string());
     let _ = std::fs::write(
         dir.join("driver.txt"),
-        format!("{code} {}\n", format_f64(r.process_wall_s)),
+        format!(
+            "{code} {}\n{}\n",
+            format_f64(r.process_wall_s),
+            point_args(p, &dir)
+        ),
     );
     collect_point(r, &dir, timed)
 }
@@ -682,8 +711,21 @@ fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
 /// or the summary and the probe of `stdout.txt`. `r.exit_code` must be set (`None`: a signal).
 fn collect_point(mut r: PointResult, dir: &Path, timed: bool) -> PointResult {
     if timed {
-        // GNU time writes "Command exited with non-zero status N" before the value on failure.
-        r.peak_rss_kb = last_line(&dir.join("maxrss_kb.txt")).parse().ok();
+        // GNU time writes "Command exited with non-zero status N" before the values on failure.
+        // Runs before the CPU times were recorded left only the peak RSS in maxrss_kb.txt.
+        let mut line = last_line(&dir.join(TIME_FILE));
+        if line.is_empty() {
+            line = last_line(&dir.join("maxrss_kb.txt"));
+        }
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map_while(|x| x.parse().ok())
+            .collect();
+        r.peak_rss_kb = v.first().map(|kb| *kb as u64);
+        if let [_, elapsed, user, sys] = v[..] {
+            r.cpu_s = Some(user + sys);
+            r.cpu_per_rank = Some((user + sys) / elapsed.max(1e-9) / r.point.ranks.max(1) as f64);
+        }
     }
     if r.exit_code != Some(0) {
         let why = last_line(&dir.join("stderr.txt"));
@@ -710,12 +752,21 @@ fn collect_point(mut r: PointResult, dir: &Path, timed: bool) -> PointResult {
     r
 }
 
+/// The child's arguments after the program (ranks, case, --set, options), as one shell line:
+/// what `--reuse` checks a point directory against.
+fn point_args(p: &Point, dir: &Path) -> String {
+    let line = command_line("fracporo", p, dir);
+    let q: Vec<String> = line.iter().map(|s| shell_quote(s)).collect();
+    q.join(" ")
+}
+
 /// `--reuse`: the result of a point from the directory an earlier run left, without running it.
 fn reuse_point(p: &Point, dir_name: &str, out: &Path) -> PointResult {
     let dir = out.join(dir_name);
     let mut r = PointResult::new(p, dir_name);
     let text = std::fs::read_to_string(dir.join("driver.txt")).unwrap_or_default();
-    let mut f = text.split_whitespace();
+    let mut lines = text.lines();
+    let mut f = lines.next().unwrap_or("").split_whitespace();
     let (Some(code), Some(wall)) = (f.next(), f.next()) else {
         r.message = format!(
             "--reuse: `{}` has no earlier run (run without --reuse)",
@@ -723,9 +774,18 @@ fn reuse_point(p: &Point, dir_name: &str, out: &Path) -> PointResult {
         );
         return r;
     };
+    let now = point_args(p, &dir);
+    if let Some(then) = lines.next().filter(|t| *t != now) {
+        r.message = format!(
+            "--reuse: `{}` ran `{then}`, the ladder now asks for `{now}` (run without --reuse)",
+            dir.display()
+        );
+        return r;
+    }
     r.exit_code = code.parse().ok();
     r.process_wall_s = wall.parse().unwrap_or(0.0);
-    collect_point(r, &dir, dir.join("maxrss_kb.txt").is_file())
+    let timed = dir.join(TIME_FILE).is_file() || dir.join("maxrss_kb.txt").is_file();
+    collect_point(r, &dir, timed)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -824,6 +884,8 @@ fn write_table(
     header.extend(WALL_TIME_KEYS.iter().map(|k| format!("wall_{k}_s")));
     header.push("process_wall_s".into());
     header.push("peak_rss_kb".into());
+    header.push("cpu_s".into());
+    header.push("cpu_per_rank".into());
     header.extend(PROBE_COLUMNS.iter().map(|s| s.to_string()));
     header.extend(
         probe::EVENTS
@@ -871,8 +933,10 @@ fn write_table(
             }
             row.push(format_f64(r.process_wall_s));
             row.push(r.peak_rss_kb.map_or(String::new(), |m| m.to_string()));
-            let pr = &r.probe;
             let opt = |x: Option<f64>| x.map_or(String::new(), format_f64);
+            row.push(opt(r.cpu_s));
+            row.push(opt(r.cpu_per_rank));
+            let pr = &r.probe;
             let int = |x: Option<u64>| x.map_or(String::new(), |v| v.to_string());
             row.push(pr.mat_type.clone().unwrap_or_default());
             row.push(int(pr.mat_rows));

@@ -351,7 +351,14 @@ fn all_ladders_of_a_directory_make_one_report_with_solver_figures() {
         let cc: f64 = col(&header, r, "amg_cycle_complexity").parse().unwrap();
         assert!(oc >= 1.0 && cc >= oc, "complexities {oc} {cc}");
         assert_eq!(col(&header, r, "ev_FpJacobian_n"), "1");
-        for c in ["ev_KSPSolve_s", "bound_s", "solve_over_bound", "triad_gbs"] {
+        for c in [
+            "ev_KSPSolve_s",
+            "bound_s",
+            "solve_over_bound",
+            "triad_gbs",
+            "cpu_s",
+            "cpu_per_rank",
+        ] {
             let v: f64 = col(&header, r, c).parse().unwrap();
             assert!(v > 0.0 && v.is_finite(), "{c} = {v}");
         }
@@ -398,6 +405,17 @@ fn all_ladders_of_a_directory_make_one_report_with_solver_figures() {
         std::fs::read_to_string(out.join("a-elastic/work_precision.csv")).unwrap(),
         csv_a,
         "the same CSV from the same point directories"
+    );
+    // A ladder that changed since the run does not silently take the old directories.
+    let a = benches.join("a-elastic.toml");
+    let text = std::fs::read_to_string(&a).unwrap();
+    std::fs::write(&a, text.replace("[0.1, 0.05, 0.025]", "[0.2, 0.05, 0.025]")).unwrap();
+    let o = bench(&reuse);
+    assert_eq!(o.status.code(), Some(1), "{}", show(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--reuse") && err.contains("mesh.size=0.2"),
+        "{err}"
     );
 }
 

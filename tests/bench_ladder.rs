@@ -220,6 +220,7 @@ fn petsc_options_accumulate_and_qoi_errors_parse() {
     )
     .unwrap();
     assert_eq!(l.qoi_errors, ["inflow_left"]);
+    assert!(!l.interleave);
     assert_eq!(l.points[0].options, ["-log_view"]);
     assert_eq!(l.points[1].options, ["-log_view", "-mat_type", "baij"]);
     assert_eq!(
@@ -257,4 +258,29 @@ fn the_scale_ladders_ask_petsc_for_the_solver_figures() {
         // Quick form: the two smallest meshes of each series.
         assert!(l.selected(true, None).len() <= 6);
     }
+}
+
+#[test]
+fn interleave_runs_the_kth_points_of_all_series_together() {
+    let text = "case = \"c.toml\"\ninterleave = true\n\
+                [[series]]\nname = \"a\"\nsizes = [0.1, 0.05, 0.025]\n\
+                [[series]]\nname = \"b\"\nsizes = [0.1, 0.05]\n";
+    let l = Ladder::parse(text, "i.toml").unwrap();
+    let order = |v: Vec<fracporo::bench::Point>| -> Vec<(String, usize)> {
+        v.into_iter()
+            .map(|p| (p.series, p.index_in_series))
+            .collect()
+    };
+    let s = |n: &str, k: usize| (n.to_string(), k);
+    assert_eq!(
+        order(l.selected(false, None)),
+        [s("a", 0), s("b", 0), s("a", 1), s("b", 1), s("a", 2)]
+    );
+    assert_eq!(
+        order(l.selected(true, None)),
+        [s("a", 0), s("b", 0), s("a", 1), s("b", 1)]
+    );
+    // The file order is kept in `points` (and without `interleave`).
+    assert_eq!(l.points[2].series, "a");
+    assert_eq!(l.points[3].series, "b");
 }
