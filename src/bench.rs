@@ -7,6 +7,11 @@
 //! on. Exit codes: 0 every point ran, 1 some point failed (or an output could not be written),
 //! 2 bad input (arguments, ladder file, missing case or recipe file).
 
+mod probe;
+mod report;
+
+pub use probe::{measure_bandwidth, triad_gbs, Bandwidth, Metrics, Probe};
+
 use crate::output::csv::{format_f64, write_csv_str};
 use crate::output::plot::{line_plot, Series, Style};
 use crate::output::summary::{Summary, WALL_TIME_KEYS};
@@ -24,12 +29,24 @@ fracporo bench - run a ladder of cases and write a work-precision report
 
 USAGE:
     fracporo bench LADDER.toml [--out DIR] [--ranks N] [--quick]
+    fracporo bench --all [--benches DIR] [--report FILE] [--out DIR] [--ranks N] [--quick]
+    fracporo bench LADDER.toml LADDER.toml ... --report FILE
+    fracporo bench --triad
 
 OPTIONS:
-    --out DIR     Output directory (default out/bench/<ladder name>); point k runs in DIR/point_k.
-    --ranks N     Run every point on N MPI ranks (overrides the ladder's `ranks`).
-    --quick       Only the first 2 points of each series.
-    -h, --help    This text.
+    --out DIR      Output directory (default out/bench/<ladder name>); point k runs in DIR/point_k.
+                   With several ladders: ladder x.toml runs in DIR/x (default out/bench).
+    --ranks N      Run every point on N MPI ranks (overrides the ladder's `ranks`).
+    --quick        Only the first 2 points of each series.
+    --all          Every *.toml ladder of the --benches directory (default benches), sorted.
+    --report FILE  One markdown report of all the ladders run (default DIR/performance.md), with
+                   each work-precision plot copied to FILE's directory/<FILE stem>/<ladder>.png,
+                   wall time per phase, peak memory, solver figures and 2-rank speed-ups, e.g.
+                   `fracporo bench --all --report docs/performance.md`.
+    --reuse        Run nothing: rebuild the CSV, plots and reports from the point directories
+                   (and DIR/bandwidth.txt) an earlier run with the same ladder and --out left.
+    --triad        Print the STREAM-triad bandwidth (1 and 2 threads) and exit.
+    -h, --help     This text.
 
 Writes DIR/work_precision.csv (one row per point), DIR/work_precision.png (log-log error against
 wall time), DIR/error_vs_dofs.png and DIR/report.md. Ladder format: benches/README.md.
@@ -43,6 +60,16 @@ pub struct BenchArgs {
     pub out: Option<PathBuf>,
     pub ranks: Option<u32>,
     pub quick: bool,
+    /// Rebuild the outputs from the point directories of an earlier run instead of running.
+    pub reuse: bool,
+}
+
+/// The value of `--ranks`: a positive integer.
+fn parse_ranks(v: &str) -> Result<u32, String> {
+    v.parse()
+        .ok()
+        .filter(|n| *n >= 1)
+        .ok_or_else(|| format!("`--ranks {v}`: expected a positive integer"))
 }
 
 /// Parses the arguments after `bench`. `Ok(None)` means help was asked for.
@@ -74,19 +101,13 @@ pub fn parse_args(args: &[String]) -> Result<Option<BenchArgs>, String> {
         match key {
             "-h" | "--help" => return Ok(None),
             "--quick" => b.quick = true,
+            "--reuse" => b.reuse = true,
             "--out" => b.out = Some(take()?.into()),
-            "--ranks" => {
-                let v = take()?;
-                let n: u32 = v
-                    .parse()
-                    .ok()
-                    .filter(|n| *n >= 1)
-                    .ok_or_else(|| format!("`--ranks {v}`: expected a positive integer"))?;
-                b.ranks = Some(n);
-            }
+            "--ranks" => b.ranks = Some(parse_ranks(&take()?)?),
             _ if key.starts_with('-') => {
                 return Err(format!(
-                    "unknown option `{a}` for bench (options are --out, --ranks, --quick)"
+                    "unknown option `{a}` for bench (options are --out, --ranks, --quick, \
+                     --reuse, --all, --report, --benches, --triad)"
                 ))
             }
             _ if ladder.is_none() => ladder = Some(PathBuf::from(a)),
@@ -108,6 +129,8 @@ struct RawPoint {
     set: toml::Table,
     recipe: Option<String>,
     ranks: Option<u32>,
+    #[serde(default)]
+    options: Vec<String>,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -125,6 +148,8 @@ struct RawSeries {
     vary: toml::Table,
     combine: Option<String>,
     #[serde(default)]
+    options: Vec<String>,
+    #[serde(default)]
     points: Vec<RawPoint>,
 }
 
@@ -135,6 +160,10 @@ struct RawLadder {
     case: String,
     #[serde(default)]
     errors: Vec<String>,
+    #[serde(default)]
+    qoi_errors: Vec<String>,
+    #[serde(default)]
+    interleave: bool,
     // Defaults for every series; a ladder without [[series]] is one series made of these.
     name: Option<String>,
     recipe: Option<String>,
@@ -146,6 +175,8 @@ struct RawLadder {
     #[serde(default)]
     vary: toml::Table,
     combine: Option<String>,
+    #[serde(default)]
+    options: Vec<String>,
     #[serde(default)]
     points: Vec<RawPoint>,
     #[serde(default)]
@@ -165,6 +196,8 @@ pub struct Point {
     /// PETSc options file, passed as `-options_file`.
     pub recipe: Option<String>,
     pub ranks: u32,
+    /// Extra PETSc options (after the recipe, so they win), e.g. `-log_view`.
+    pub options: Vec<String>,
 }
 
 /// A parsed ladder file.
@@ -174,6 +207,13 @@ pub struct Ladder {
     pub title: String,
     /// Error keys to plot (empty: every error key found in the summaries).
     pub errors: Vec<String>,
+    /// `qoi` keys whose error against the finest successful point of each series is added to the
+    /// errors as `<key>_vs_finest` (self-convergence, for scenes without an exact solution).
+    pub qoi_errors: Vec<String>,
+    /// Run the first point of every series, then the second of every series, and so on, so that
+    /// the points compared across series run close together in time (on a shared machine the
+    /// load drifts).
+    pub interleave: bool,
     /// Every point, series after series, in file order.
     pub points: Vec<Point>,
 }
@@ -248,6 +288,7 @@ impl Ladder {
             steps: raw.steps.clone(),
             vary: raw.vary.clone(),
             combine: raw.combine.clone(),
+            options: raw.options.clone(),
             points: raw.points.clone(),
         };
         let has_own_points = defaults.sizes.is_some()
@@ -298,8 +339,10 @@ impl Ladder {
                 return Err(format!("{file}: `{where_}ranks` must be at least 1"));
             }
             let mut common = sets_of(&raw.set);
+            let mut options = raw.options.clone();
             if !where_.is_empty() {
                 merge(&mut common, &sets_of(&s.set));
+                options.extend(s.options.iter().cloned());
             }
             let combos = vary_points(s, file, where_)?;
             let mut k = 0;
@@ -313,6 +356,7 @@ impl Ladder {
                     sets,
                     recipe: recipe.clone(),
                     ranks,
+                    options: options.clone(),
                 });
                 k += 1;
             }
@@ -331,6 +375,7 @@ impl Ladder {
                     sets,
                     recipe: p.recipe.clone().or_else(|| recipe.clone()),
                     ranks: p.ranks.unwrap_or(ranks),
+                    options: options.iter().chain(&p.options).cloned().collect(),
                 });
                 k += 1;
             }
@@ -350,6 +395,8 @@ impl Ladder {
             file: file.to_string(),
             title,
             errors: raw.errors,
+            qoi_errors: raw.qoi_errors,
+            interleave: raw.interleave,
             points,
         })
     }
@@ -362,17 +409,22 @@ impl Ladder {
         Ladder::parse(&text, &file)
     }
 
-    /// The points to run: `quick` keeps the first 2 of each series, `ranks` overrides every
-    /// point's rank count.
+    /// The points to run, in order: `quick` keeps the first 2 of each series, `ranks` overrides
+    /// every point's rank count; with `interleave` the k-th points of all series run together.
     pub fn selected(&self, quick: bool, ranks: Option<u32>) -> Vec<Point> {
-        self.points
+        let mut v: Vec<Point> = self
+            .points
             .iter()
             .filter(|p| !quick || p.index_in_series < 2)
             .map(|p| Point {
                 ranks: ranks.unwrap_or(p.ranks),
                 ..p.clone()
             })
-            .collect()
+            .collect();
+        if self.interleave {
+            v.sort_by_key(|p| p.index_in_series); // stable: the series order is kept
+        }
+        v
     }
 
     /// Checks that every case and recipe file exists (relative paths from the current directory).
@@ -503,10 +555,38 @@ pub struct PointResult {
     pub process_wall_s: f64,
     /// Peak resident set of the largest process of the run (GNU time `%M`), kB.
     pub peak_rss_kb: Option<u64>,
+    /// CPU time (user + system) of the run and its processes (GNU time), s.
+    pub cpu_s: Option<f64>,
+    /// CPU time over (elapsed time x ranks): the share of a core each rank got (1 = a whole
+    /// core; well below 1 on a machine loaded by other work).
+    pub cpu_per_rank: Option<f64>,
     pub summary: Option<Summary>,
+    /// What the child's stdout says (PETSc `-log_view`, `-mat_view ::ascii_info`, hypre statistics).
+    pub probe: Probe,
+}
+
+impl PointResult {
+    /// A point that has not run (yet): failed, with no message.
+    fn new(p: &Point, dir_name: &str) -> PointResult {
+        PointResult {
+            point: p.clone(),
+            dir: dir_name.to_string(),
+            ok: false,
+            message: String::new(),
+            exit_code: None,
+            process_wall_s: 0.0,
+            peak_rss_kb: None,
+            cpu_s: None,
+            cpu_per_rank: None,
+            summary: None,
+            probe: Probe::default(),
+        }
+    }
 }
 
 const TIME_BIN: &str = "/usr/bin/time";
+/// GNU time's output in a point directory: peak RSS (kB), elapsed, user and system time (s).
+const TIME_FILE: &str = "time.txt";
 
 /// The child command line (program first) for a point, without the `/usr/bin/time` wrapper.
 pub fn command_line(exe: &str, p: &Point, out: &Path) -> Vec<String> {
@@ -533,6 +613,7 @@ pub fn command_line(exe: &str, p: &Point, out: &Path) -> Vec<String> {
         c.push("-options_file".into());
         c.push(r.clone());
     }
+    c.extend(p.options.iter().cloned());
     c
 }
 
@@ -560,16 +641,7 @@ fn last_line(path: &Path) -> String {
 
 pub(crate) fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> PointResult {
     let dir = out.join(dir_name);
-    let mut r = PointResult {
-        point: p.clone(),
-        dir: dir_name.to_string(),
-        ok: false,
-        message: String::new(),
-        exit_code: None,
-        process_wall_s: 0.0,
-        peak_rss_kb: None,
-        summary: None,
-    };
+    let mut r = PointResult::new(p, dir_name);
     let _ = std::fs::remove_dir_all(&dir);
     if let Err(e) = std::fs::create_dir_all(&dir) {
         r.message = format!("cannot create `{}`: {e}", dir.display());
@@ -589,11 +661,15 @@ pub(crate) fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> Poi
         }
     };
     let line = command_line(exe, p, &dir);
-    let rss_file = dir.join("maxrss_kb.txt");
+    let time_file = dir.join(TIME_FILE);
     let timed = Path::new(TIME_BIN).is_file();
     let mut cmd = if timed {
         let mut c = Command::new(TIME_BIN);
-        c.arg("-f").arg("%M").arg("-o").arg(&rss_file).args(&line);
+        c.arg("-f")
+            .arg("%M %e %U %S")
+            .arg("-o")
+            .arg(&time_file)
+            .args(&line);
         c
     } else {
         let mut c = Command::new(&line[0]);
@@ -616,19 +692,51 @@ pub(crate) fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> Poi
         }
     };
     r.exit_code = status.code();
+    // What `--reuse` reads back: the exit code (or "signal") and the driver's wall time.
+    let code = status
+        .code()
+        .map_or("signal".to_string(), |c| c.to_string());
+    let _ = std::fs::write(
+        dir.join("driver.txt"),
+        format!(
+            "{code} {}\n{}\n",
+            format_f64(r.process_wall_s),
+            point_args(p, &dir)
+        ),
+    );
+    collect_point(r, &dir, timed)
+}
+
+/// Fills a point's result from its directory: peak RSS, the failure message (from `stderr.txt`)
+/// or the summary and the probe of `stdout.txt`. `r.exit_code` must be set (`None`: a signal).
+fn collect_point(mut r: PointResult, dir: &Path, timed: bool) -> PointResult {
     if timed {
-        // GNU time writes "Command exited with non-zero status N" before the value on failure.
-        r.peak_rss_kb = last_line(&rss_file).parse().ok();
+        // GNU time writes "Command exited with non-zero status N" before the values on failure.
+        // Runs before the CPU times were recorded left only the peak RSS in maxrss_kb.txt.
+        let mut line = last_line(&dir.join(TIME_FILE));
+        if line.is_empty() {
+            line = last_line(&dir.join("maxrss_kb.txt"));
+        }
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map_while(|x| x.parse().ok())
+            .collect();
+        r.peak_rss_kb = v.first().map(|kb| *kb as u64);
+        if let [_, elapsed, user, sys] = v[..] {
+            r.cpu_s = Some(user + sys);
+            r.cpu_per_rank = Some((user + sys) / elapsed.max(1e-9) / r.point.ranks.max(1) as f64);
+        }
     }
-    if !status.success() {
+    if r.exit_code != Some(0) {
         let why = last_line(&dir.join("stderr.txt"));
         let why = why.strip_prefix("error: ").unwrap_or(&why).to_string();
-        r.message = match status.code() {
+        r.message = match r.exit_code {
             Some(c) => format!("exit code {c}: {why}"),
             None => format!("killed by a signal: {why}"),
         };
         return r;
     }
+    r.probe = Probe::parse(&std::fs::read_to_string(dir.join("stdout.txt")).unwrap_or_default());
     let sp = dir.join("summary.json");
     match Summary::read(&sp) {
         Ok(s) if s.status == "ok" => {
@@ -642,6 +750,42 @@ pub(crate) fn run_point(exe: &str, p: &Point, dir_name: &str, out: &Path) -> Poi
         Err(e) => r.message = format!("cannot read `{}`: {e}", sp.display()),
     }
     r
+}
+
+/// The child's arguments after the program (ranks, case, --set, options), as one shell line:
+/// what `--reuse` checks a point directory against.
+fn point_args(p: &Point, dir: &Path) -> String {
+    let line = command_line("fracporo", p, dir);
+    let q: Vec<String> = line.iter().map(|s| shell_quote(s)).collect();
+    q.join(" ")
+}
+
+/// `--reuse`: the result of a point from the directory an earlier run left, without running it.
+fn reuse_point(p: &Point, dir_name: &str, out: &Path) -> PointResult {
+    let dir = out.join(dir_name);
+    let mut r = PointResult::new(p, dir_name);
+    let text = std::fs::read_to_string(dir.join("driver.txt")).unwrap_or_default();
+    let mut lines = text.lines();
+    let mut f = lines.next().unwrap_or("").split_whitespace();
+    let (Some(code), Some(wall)) = (f.next(), f.next()) else {
+        r.message = format!(
+            "--reuse: `{}` has no earlier run (run without --reuse)",
+            dir.join("driver.txt").display()
+        );
+        return r;
+    };
+    let now = point_args(p, &dir);
+    if let Some(then) = lines.next().filter(|t| *t != now) {
+        r.message = format!(
+            "--reuse: `{}` ran `{then}`, the ladder now asks for `{now}` (run without --reuse)",
+            dir.display()
+        );
+        return r;
+    }
+    r.exit_code = code.parse().ok();
+    r.process_wall_s = wall.parse().unwrap_or(0.0);
+    let timed = dir.join(TIME_FILE).is_file() || dir.join("maxrss_kb.txt").is_file();
+    collect_point(r, &dir, timed)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -679,8 +823,36 @@ fn total_dofs(s: &Summary) -> u64 {
     s.dofs.values().sum()
 }
 
-/// Writes the CSV; returns the header (for tests and the report).
-fn write_table(path: &Path, ladder: &Ladder, results: &[PointResult]) -> std::io::Result<()> {
+/// CSV columns from the point's [`Probe`] (empty when the ladder did not ask PETSc for them).
+const PROBE_COLUMNS: [&str; 6] = [
+    "mat_type",
+    "mat_rows",
+    "mat_bs",
+    "mat_nonzeros",
+    "amg_operator_complexity",
+    "amg_cycle_complexity",
+];
+
+/// CSV columns of the derived [`Metrics`], after the bandwidth that applies to the point.
+const METRIC_COLUMNS: [&str; 9] = [
+    "triad_gbs",
+    "krylov_per_newton_max",
+    "assembly_cells_per_s_per_core",
+    "rss_mb_per_mdof",
+    "iteration_bytes",
+    "bound_s",
+    "ksp_solve_s",
+    "solve_over_bound",
+    "matmult_over_bound",
+];
+
+/// Writes the CSV.
+fn write_table(
+    path: &Path,
+    ladder: &Ladder,
+    results: &[PointResult],
+    bw: Option<&Bandwidth>,
+) -> std::io::Result<()> {
     let sets = set_keys(results);
     let errs = error_keys(ladder, results);
     let mut header: Vec<String> = [
@@ -712,6 +884,15 @@ fn write_table(path: &Path, ladder: &Ladder, results: &[PointResult]) -> std::io
     header.extend(WALL_TIME_KEYS.iter().map(|k| format!("wall_{k}_s")));
     header.push("process_wall_s".into());
     header.push("peak_rss_kb".into());
+    header.push("cpu_s".into());
+    header.push("cpu_per_rank".into());
+    header.extend(PROBE_COLUMNS.iter().map(|s| s.to_string()));
+    header.extend(
+        probe::EVENTS
+            .iter()
+            .flat_map(|e| [format!("ev_{e}_n"), format!("ev_{e}_s")]),
+    );
+    header.extend(METRIC_COLUMNS.iter().map(|s| s.to_string()));
     header.extend(errs.iter().cloned());
     header.push("message".into());
     let rows: Vec<Vec<String>> = results
@@ -752,6 +933,37 @@ fn write_table(path: &Path, ladder: &Ladder, results: &[PointResult]) -> std::io
             }
             row.push(format_f64(r.process_wall_s));
             row.push(r.peak_rss_kb.map_or(String::new(), |m| m.to_string()));
+            let opt = |x: Option<f64>| x.map_or(String::new(), format_f64);
+            row.push(opt(r.cpu_s));
+            row.push(opt(r.cpu_per_rank));
+            let pr = &r.probe;
+            let int = |x: Option<u64>| x.map_or(String::new(), |v| v.to_string());
+            row.push(pr.mat_type.clone().unwrap_or_default());
+            row.push(int(pr.mat_rows));
+            row.push(int(pr.mat_bs));
+            row.push(int(pr.mat_nonzeros));
+            row.push(opt(pr.amg_operator_complexity));
+            row.push(opt(pr.amg_cycle_complexity));
+            for e in probe::EVENTS {
+                let ev = pr.event(e);
+                row.push(int(ev.map(|v| v.0)));
+                row.push(opt(ev.map(|v| v.1)));
+            }
+            let m = s.map(|s| Metrics::of(s, pr, r.peak_rss_kb, bw));
+            let m = m.unwrap_or_default();
+            row.push(opt(bw.map(|b| probe::bandwidth_for(b, p.ranks))));
+            for v in [
+                m.krylov_per_newton_max,
+                m.assembly_cells_per_s_per_core,
+                m.rss_mb_per_mdof,
+                m.iteration_bytes,
+                m.bound_s,
+                m.ksp_solve_s,
+                m.solve_over_bound,
+                m.matmult_over_bound,
+            ] {
+                row.push(opt(v));
+            }
             for key in &errs {
                 row.push(num(&|s| s.errors.get(key).copied()));
             }
@@ -956,18 +1168,72 @@ fn write_report(
     write_atomic(path, m.as_bytes())
 }
 
+/// A ladder that has run: what the reports need.
+#[derive(Debug, Clone)]
+pub struct LadderRun {
+    pub ladder: Ladder,
+    pub out: PathBuf,
+    pub results: Vec<PointResult>,
+    /// Streaming bandwidth measured just before the points ran.
+    pub bandwidth: Option<Bandwidth>,
+    /// Plot files in `out` and whether each was written.
+    pub plots: Vec<(&'static str, bool)>,
+    /// The command that reproduces this ladder.
+    pub reproduce: String,
+    /// 0 every point ran, 1 a point failed or an output could not be written.
+    pub code: i32,
+}
+
 /// Runs a ladder; returns the exit code.
 pub fn run(args: &BenchArgs) -> i32 {
+    match run_ladder(args) {
+        Ok(r) => r.code,
+        Err(code) => code,
+    }
+}
+
+/// Adds `<key>_vs_finest` = |q - q_finest| / |q_finest| to the errors of every successful point
+/// but the last of its series, for each `qoi_errors` key.
+fn add_qoi_errors(ladder: &Ladder, results: &mut [PointResult]) {
+    for key in &ladder.qoi_errors {
+        let name = format!("{key}_vs_finest");
+        for series in series_names(results) {
+            let idx: Vec<usize> = (0..results.len())
+                .filter(|&i| results[i].ok && results[i].point.series == series)
+                .filter(|&i| {
+                    let s = results[i].summary.as_ref();
+                    s.is_some_and(|s| s.qoi.contains_key(key))
+                })
+                .collect();
+            let Some((&last, rest)) = idx.split_last() else {
+                continue;
+            };
+            let q_ref = results[last].summary.as_ref().map_or(0.0, |s| s.qoi[key]);
+            if q_ref == 0.0 || !q_ref.is_finite() {
+                continue;
+            }
+            for &i in rest {
+                if let Some(s) = results[i].summary.as_mut() {
+                    let e = ((s.qoi[key] - q_ref) / q_ref).abs();
+                    s.errors.insert(name.clone(), e);
+                }
+            }
+        }
+    }
+}
+
+/// Runs a ladder and writes its CSV, plots and report; `Err(exit code)` when nothing ran.
+pub fn run_ladder(args: &BenchArgs) -> Result<LadderRun, i32> {
     let ladder = match Ladder::read(&args.ladder) {
         Ok(l) => l,
         Err(e) => {
             eprintln!("error: {e}");
-            return 2;
+            return Err(2);
         }
     };
     if let Err(e) = ladder.check_files() {
         eprintln!("error: {e}");
-        return 2;
+        return Err(2);
     }
     let points = ladder.selected(args.quick, args.ranks);
     let out = args.out.clone().unwrap_or_else(|| {
@@ -982,15 +1248,45 @@ pub fn run(args: &BenchArgs) -> i32 {
             "error: cannot create output directory `{}`: {e}",
             out.display()
         );
-        return 1;
+        return Err(1);
     }
     let exe = match std::env::current_exe() {
         Ok(p) => p.display().to_string(),
         Err(e) => {
             eprintln!("error: cannot locate the fracporo executable: {e}");
-            return 1;
+            return Err(1);
         }
     };
+    let bw_file = out.join("bandwidth.txt");
+    let earlier = std::fs::read_to_string(&bw_file).ok().and_then(|t| {
+        let v: Vec<f64> = t
+            .split_whitespace()
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        (v.len() >= 2).then(|| Bandwidth {
+            one: v[0],
+            two: v[1],
+            load: v.get(2).copied(),
+        })
+    });
+    let bandwidth = match earlier.filter(|_| args.reuse) {
+        Some(b) => b,
+        None => {
+            let b = measure_bandwidth();
+            let load = b.load.map_or(String::new(), format_f64);
+            let text = format!("{} {} {load}\n", format_f64(b.one), format_f64(b.two));
+            let _ = write_atomic(&bw_file, text.as_bytes());
+            b
+        }
+    };
+    eprintln!(
+        "bench: STREAM triad {:.2} GB/s (1 thread), {:.2} GB/s (2 threads){}",
+        bandwidth.one,
+        bandwidth.two,
+        bandwidth
+            .load
+            .map_or(String::new(), |l| format!(", load average {l:.2}"))
+    );
     let n = points.len();
     let mut results = Vec::with_capacity(n);
     for (k, p) in points.iter().enumerate() {
@@ -1002,7 +1298,11 @@ pub fn run(args: &BenchArgs) -> i32 {
             p.ranks,
             sets.join(" ")
         );
-        let r = run_point(&exe, p, &format!("point_{k}"), &out);
+        let r = if args.reuse {
+            reuse_point(p, &format!("point_{k}"), &out)
+        } else {
+            run_point(&exe, p, &format!("point_{k}"), &out)
+        };
         match (&r.summary, r.ok) {
             (Some(s), true) => {
                 let errs: Vec<String> = s
@@ -1019,7 +1319,10 @@ pub fn run(args: &BenchArgs) -> i32 {
                     errs.join(", ")
                 );
                 for key in &ladder.errors {
-                    if !s.errors.contains_key(key) {
+                    let derived = key
+                        .strip_suffix("_vs_finest")
+                        .is_some_and(|q| ladder.qoi_errors.iter().any(|k| k == q));
+                    if !derived && !s.errors.contains_key(key) {
                         eprintln!(
                             "warning: {}: point {k} has no `errors.{key}` in its summary",
                             ladder.file
@@ -1031,9 +1334,10 @@ pub fn run(args: &BenchArgs) -> i32 {
         }
         results.push(r);
     }
+    add_qoi_errors(&ladder, &mut results);
     let mut code = if results.iter().any(|r| !r.ok) { 1 } else { 0 };
     let csv = out.join("work_precision.csv");
-    if let Err(e) = write_table(&csv, &ladder, &results) {
+    if let Err(e) = write_table(&csv, &ladder, &results, Some(&bandwidth)) {
         eprintln!("error: cannot write `{}`: {e}", csv.display());
         code = 1;
     }
@@ -1077,6 +1381,7 @@ pub fn run(args: &BenchArgs) -> i32 {
     if args.quick {
         reproduce.push_str(" --quick");
     }
+
     let report = out.join("report.md");
     if let Err(e) = write_report(&report, &ladder, &results, &reproduce, &plots, &out) {
         eprintln!("error: cannot write `{}`: {e}", report.display());
@@ -1088,11 +1393,43 @@ pub fn run(args: &BenchArgs) -> i32 {
         results.len(),
         out.display()
     );
-    code
+    Ok(LadderRun {
+        ladder,
+        out,
+        results,
+        bandwidth: Some(bandwidth),
+        plots,
+        reproduce,
+        code,
+    })
 }
 
 /// Entry point for `fracporo bench ARGS...`; returns the exit code.
 pub fn main(args: &[String]) -> i32 {
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        print!("{HELP}");
+        return 0;
+    }
+    if args.iter().any(|a| a == "--triad") {
+        if args.len() > 1 {
+            eprintln!("error: `--triad` takes no other argument");
+            return 2;
+        }
+        return report::print_triad();
+    }
+    // --all, --report or --benches: every ladder into one markdown report.
+    let multi = args
+        .iter()
+        .any(|a| a == "--all" || a.starts_with("--report") || a.starts_with("--benches"));
+    if multi {
+        return match report::parse_all(args) {
+            Ok(a) => report::run_all(&a),
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        };
+    }
     // Several ladder files run one after the other (each into its own directory); the worst exit
     // code wins. Options apply to all of them.
     let ladders: Vec<usize> = (0..args.len())
