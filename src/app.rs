@@ -450,7 +450,7 @@ fn write_output(
     biot: f64,
     p0: f64,
     exact: Option<&Exact>,
-    fractures: (&[[u32; 2]], &[(&str, Vec<f64>)]),
+    fractures: (&[[u32; 2]], &[CellArray]),
     lines: &[case::SampleLine],
     pvd: &mut Pvd,
 ) -> Result<(), AppError> {
@@ -560,13 +560,12 @@ fn write_output(
     Ok(())
 }
 
+/// A named cell array of the fracture VTU.
+type CellArray = (&'static str, Vec<f64>);
+
 /// The cell arrays of the fracture VTU: pressure, apertures, fluxes (with flow); opening, slip and
 /// the mechanical aperture `w0 + opening` (with mechanics).
-fn fracture_cell_data(
-    system: &System,
-    fs: &Fieldset,
-    flow_apertures: &[f64],
-) -> Vec<(&'static str, Vec<f64>)> {
+fn fracture_cell_data(system: &System, fs: &Fieldset, flow_apertures: &[f64]) -> Vec<CellArray> {
     use crate::physics::interface;
     let mut out = Vec::new();
     // Opening and slip per fracture cell from the gathered displacement (split mesh).
@@ -1403,16 +1402,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                   summary: &mut Summary,
                   qh: &mut Vec<(f64, BTreeMap<String, f64>)>| {
         if let Some(ex) = &exact {
-            let mut errs = compute_errors(
-                world,
-                &mesh,
-                &system.cells,
-                ex,
-                fs,
-                d_matrix.as_ref(),
-                p0,
-                t,
-            );
+            let mut errs =
+                compute_errors(world, mesh, &system.cells, ex, fs, d_matrix.as_ref(), p0, t);
             if let Some(e) = opening_error(mesh, &system, fs, ex) {
                 errs.insert("opening_l2_rel".into(), e);
             }
@@ -1423,7 +1414,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             summary.errors = errs;
         }
         let mut q = quantities(
-            &mesh,
+            mesh,
             fs,
             d_matrix.as_ref(),
             exact.as_ref(),
@@ -1432,7 +1423,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             t,
         );
         if let Some(f) = &system.flow {
-            q.extend(boundary_inflows(&mesh, f, fs));
+            q.extend(boundary_inflows(mesh, f, fs));
             q.extend(fracture_well_rates(f, fs));
         }
         if !fs.u.is_empty() {
@@ -1445,8 +1436,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             let mut wmax = f64::NEG_INFINITY;
             for (k, f) in fm.faces.iter().enumerate() {
                 let n = fm.geometry[k].normal;
-                for e in 0..2 {
-                    let (up, um) = (fs.u[f[0][e] as usize], fs.u[f[1][e] as usize]);
+                for (&p, &m) in f[0].iter().zip(&f[1]) {
+                    let (up, um) = (fs.u[p as usize], fs.u[m as usize]);
                     wmax = wmax.max((up[0] - um[0]) * n[0] + (up[1] - um[1]) * n[1]);
                 }
             }
@@ -1485,7 +1476,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 &case_name,
                 *index,
                 t,
-                &mesh,
+                mesh,
                 &part,
                 fs,
                 d_matrix.as_ref(),
@@ -1515,7 +1506,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             }
             None => return Err(AppError::Run(format!("the undrained step at t = 0 did not converge ({}); try -options_file petsc-options/poro-direct.opts", reasons.last().cloned().unwrap_or_default()))),
         }
-        let fs = gather_fields(world, &mesh, &part, &dofs, rank, &x)?;
+        let fs = gather_fields(world, mesh, &part, &dofs, rank, &x)?;
         record(0.0, &fs, &mut summary, &mut qoi_history);
         if case.output.vtu {
             emit(0.0, &fs, &mut pvd, &mut out_index, &mut t_output)?;
@@ -1559,7 +1550,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                     let output_now =
                         acc.on_target && is_output(acc.t) || !acc.on_target && outputs.is_empty();
                     if exact.is_some() || output_now {
-                        let fs = gather_fields(world, &mesh, &part, &dofs, rank, &x)?;
+                        let fs = gather_fields(world, mesh, &part, &dofs, rank, &x)?;
                         record(acc.t, &fs, &mut summary, &mut qoi_history);
                         if case.output.vtu && output_now {
                             emit(acc.t, &fs, &mut pvd, &mut out_index, &mut t_output)?;

@@ -328,6 +328,7 @@ pub fn spec(
         sets,
         recipe,
         ranks,
+        options: Vec::new(),
     }
 }
 

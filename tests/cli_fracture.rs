@@ -159,7 +159,7 @@ fn flemisch_regular_network_against_a_4x_refined_run() {
 #[test]
 fn fracture_flux_output_matches_the_parallel_flow_solution() {
     let out = out_dir("frac_flux");
-    let s = run_ok(
+    run_ok(
         1,
         &repo().join("cases/fracture-parallel-flow.toml"),
         &out,

@@ -125,8 +125,8 @@ pub fn face_stiffness(u: &[f64; 8], g: &FaceGeometry, law: &FaceLaw) -> [f64; 64
     let t = g.tangent();
     let h = 0.5 * g.length;
     let mut m = [0.0; 64];
-    for k in 0..2 {
-        let (_, dsn) = normal_traction(w[k], law);
+    for (k, &wk) in w.iter().enumerate() {
+        let (_, dsn) = normal_traction(wk, law);
         // 2x2 block S = h (dsn n n^T + ks t t^T) between + and - copies of end k.
         let mut s = [[0.0; 2]; 2];
         for (i, row) in s.iter_mut().enumerate() {
