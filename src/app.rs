@@ -1087,20 +1087,28 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         .as_ref()
         .map(|m| m.dirichlet_exact.clone())
         .unwrap_or_default();
-    let nonlinear = fmech.as_ref().is_some_and(|fm| {
-        fm.law.iter().any(|l| l.contact > 0.0)
-            || fm
-                .coupling
+    let contact = fmech
+        .as_ref()
+        .is_some_and(|fm| fm.law.iter().any(|l| l.contact > 0.0));
+    let nonlinear = contact
+        || fmech.as_ref().is_some_and(|fm| {
+            fm.coupling
                 .as_ref()
                 .is_some_and(|c| c.cubic.iter().any(|&b| b))
-    });
+        });
     let system = System::with_fracture_mechanics(mesh, &dofs, &part, rank, mech, flow, fmech);
 
     // PETSc objects.
     let recipe = default_recipe(mech_on, flow_on);
     if nonlinear {
-        // Nonlinear physics (cubic law from the opening, contact): Newton with a backtracking line
-        // search instead of the recipes' single linear solve; the user's options still win.
+        // Nonlinear physics (cubic law from the opening, contact): Newton instead of the recipes'
+        // single linear solve; the user's options still win. With contact, full steps (the
+        // semismooth Newton settles the active set in a few iterations, where a backtracking line
+        // search creeps with tiny steps across the kinks); otherwise backtracking.
+        if contact {
+            Options::apply_defaults_text("-snes_linesearch_type basic\n")
+                .map_err(|e| AppError::Run(e.to_string()))?;
+        }
         Options::apply_defaults_text(NEWTON_DEFAULTS).map_err(|e| AppError::Run(e.to_string()))?;
     }
     solver::apply_recipe(recipe).map_err(AppError::Run)?;

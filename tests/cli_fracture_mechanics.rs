@@ -274,3 +274,44 @@ fn the_four_scenes_run_on_1_and_2_ranks_with_figures() {
         );
     }
 }
+
+/// Penalty contact on the Lamb crack (compressed, traction-free faces): without contact the faces
+/// interpenetrate by millimetres; with `contact_stiffness = 1e10` Pa/m they close instead, the
+/// penetration being bounded by the contact traction over kc (tens of kPa / 1e10 Pa/m ~ 1e-5 m).
+#[test]
+fn contact_closes_the_faces_instead_of_interpenetrating() {
+    let case = repo().join("cases/lamb-single-crack.toml");
+    let mut gap = Vec::new();
+    for kc in ["0.0", "1.0e10"] {
+        let out = out_dir(&format!("contact_{kc}"));
+        let set_kc = format!("fracture.0.contact_stiffness={kc}");
+        let args = [
+            "--set",
+            set_kc.as_str(),
+            "--set",
+            "time.end=1.0e3",
+            "--set",
+            "time.output_times=[1.0e3]",
+        ];
+        let s = run_ok(1, &case, &out, &args);
+        let vtu = out.join("lamb-single-crack_0001_fractures.vtu");
+        // Aperture w0 + opening (w0 = 1 mm): negative where the faces overlap.
+        let ap = vtu_array(&vtu, "aperture");
+        let min = ap.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        println!(
+            "contact_stiffness {kc}: smallest w0 + opening {min:.4e} m, Newton {} in {} steps",
+            s["newton_iterations"], s["steps"]
+        );
+        gap.push(min);
+    }
+    assert!(
+        gap[0] < -1e-3,
+        "without contact the faces overlap: {}",
+        gap[0]
+    );
+    assert!(
+        gap[1] > -2e-5,
+        "with contact the overlap is the penalty's: {}",
+        gap[1]
+    );
+}
