@@ -797,6 +797,30 @@ impl<'a> System<'a> {
 }
 
 impl System<'_> {
+    /// The `a` end of a DFM connection: its pressure at `x`, its centre and its global DOF (a
+    /// matrix cell or a fracture cell).
+    fn connection_end_a(
+        &self,
+        f: &FlowData,
+        fr: &FractureFlow,
+        c: &crate::physics::flow::dfm::DfmConnection,
+        x: &[f64],
+    ) -> (f64, [f64; 2], i32) {
+        use crate::physics::flow::dfm::ConnKind;
+        match c.kind {
+            ConnKind::MatrixFracture => (
+                self.p_value(c.a, x),
+                f.tpfa.cell_centres[c.a as usize],
+                self.dofs.p(c.a),
+            ),
+            ConnKind::FractureFracture => (
+                self.pf_value(c.a, x),
+                fr.dfm.fracture_centres[c.a as usize],
+                self.dofs.pf(c.a),
+            ),
+        }
+    }
+
     #[inline]
     fn pf_value(&self, f: u32, x: &[f64]) -> f64 {
         x[self.layout.frac_slot[f as usize] as usize]
@@ -811,7 +835,6 @@ impl System<'_> {
         step: StepInfo,
         sink: &mut dyn VecSink,
     ) -> Result<(), DomainError> {
-        use crate::physics::flow::dfm::ConnKind;
         let Some(f) = &self.flow else { return Ok(()) };
         let Some(fr) = &f.fractures else {
             return Ok(());
@@ -836,18 +859,7 @@ impl System<'_> {
         if dt > 0.0 {
             for &k in &self.fracture_connections {
                 let c = &fr.dfm.connections[k as usize];
-                let (pa, xa, ga) = match c.kind {
-                    ConnKind::MatrixFracture => (
-                        self.p_value(c.a, x),
-                        f.tpfa.cell_centres[c.a as usize],
-                        self.dofs.p(c.a),
-                    ),
-                    ConnKind::FractureFracture => (
-                        self.pf_value(c.a, x),
-                        fr.dfm.fracture_centres[c.a as usize],
-                        self.dofs.pf(c.a),
-                    ),
-                };
+                let (pa, xa, ga) = self.connection_end_a(f, fr, c, x);
                 let (pb, xb, gb) = (
                     self.pf_value(c.b, x),
                     fr.dfm.fracture_centres[c.b as usize],
@@ -1144,7 +1156,6 @@ impl System<'_> {
     /// The u columns of the fracture mass balance: volume change and aperture-dependent
     /// transmissibilities (`L_f` and the derivative of `T(w)`).
     fn aperture_jacobian(&self, x: &[f64], step: StepInfo, sink: &mut dyn MatSink) {
-        use crate::physics::flow::dfm::ConnKind;
         let (Some(fm), Some(f)) = (&self.fmech, &self.flow) else {
             return;
         };
@@ -1167,18 +1178,7 @@ impl System<'_> {
         for &k in &self.fracture_connections {
             let (_, derivs) = self.conn_transmissibility(k, x);
             let c = &fr.dfm.connections[k as usize];
-            let (pa, xa, ga) = match c.kind {
-                ConnKind::MatrixFracture => (
-                    self.p_value(c.a, x),
-                    f.tpfa.cell_centres[c.a as usize],
-                    self.dofs.p(c.a),
-                ),
-                ConnKind::FractureFracture => (
-                    self.pf_value(c.a, x),
-                    fr.dfm.fracture_centres[c.a as usize],
-                    self.dofs.pf(c.a),
-                ),
-            };
+            let (pa, xa, ga) = self.connection_end_a(f, fr, c, x);
             let gb = self.dofs.pf(c.b);
             // Flux per unit transmissibility (inserted even when zero: a fixed pattern).
             let unit = crate::physics::flow::face_flux(
