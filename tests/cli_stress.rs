@@ -2,8 +2,11 @@
 //! every step converges (cuts allowed), no NaN or Inf in any VTU array or in summary.json, and the
 //! pressure stays within the boundary and initial data where a maximum principle holds (flow only,
 //! no wells, no flux conditions, no gravity). The local mass balance to 1e-10 (flow-only scenes)
-//! is a separate, ignored test: it fails on four cases (a finding, see there). Not covered yet: kn
-//! from 0 to 1e14 Pa/m (needs fracture mechanics).
+//! is a separate, ignored test: it fails on four cases (a finding, see there). Fracture mechanics:
+//! kn from 0 to 1e14 Pa/m (`kn-injection`), penalty contact on a compressed crack
+//! (`contact-compressed`) and the cubic law with kn from 1e8 to 1e12 (`cases/cubic-law-injection.toml`):
+//! the opening decreases with kn and vanishes on the pressure / kn scale; the faces in contact stop
+//! at -w0 to within the load / kc scale.
 
 mod common;
 use common::*;
@@ -68,17 +71,47 @@ fn bounds(c: &case::Case) -> Option<(f64, f64)> {
     Some((lo, hi))
 }
 
-/// Runs one stress case and checks it (the mass balance to 1e-10 only when `strict_balance`);
-/// returns the summary.
-fn check(case_path: &Path, ranks: usize, strict_balance: bool, label: &str) -> serde_json::Value {
+/// The output directory of a [`check`] run, under the target directory.
+fn check_dir_name(label: &str, name: &str, ranks: usize) -> String {
+    format!("stress_{label}_{name}_{ranks}")
+}
+
+/// Options a stress case needs on the command line: Newton on penalty contact needs full steps (with
+/// the default backtracking line search it stalls in the undrained step of `contact-compressed`:
+/// 25 iterations, residual down by a factor 2.6 only).
+fn case_args(case_path: &Path) -> &'static [&'static str] {
+    if case_path
+        .file_stem()
+        .is_some_and(|s| s == "contact-compressed")
+    {
+        &["-snes_linesearch_type", "basic"]
+    } else {
+        &[]
+    }
+}
+
+/// Runs one stress case with `args` and checks it (the mass balance to 1e-10 only when
+/// `strict_balance`); returns the summary.
+fn check(
+    case_path: &Path,
+    ranks: usize,
+    strict_balance: bool,
+    label: &str,
+    args: &[&str],
+) -> serde_json::Value {
     let name = case_path
         .file_stem()
         .unwrap()
         .to_string_lossy()
         .into_owned();
     // Tests run in parallel: each has its own output directories.
-    let out = out_dir(&format!("stress_{label}_{name}_{ranks}"));
-    let s = run_ok(ranks, case_path, &out, &[]);
+    let out = out_dir(&check_dir_name(label, &name, ranks));
+    let s = run_ok(
+        ranks,
+        case_path,
+        &out,
+        &[case_args(case_path), args].concat(),
+    );
     assert_eq!(s["status"], "ok", "{name}");
     all_finite(&s, &name);
     let c = case::load(case_path, &[]).unwrap();
@@ -145,7 +178,7 @@ fn every_stress_case_converges_with_finite_fields_balance_and_bounds() {
     let cases = stress_cases();
     assert!(cases.len() >= 10, "{cases:?}");
     for c in &cases {
-        check(c, 1, false, "all");
+        check(c, 1, false, "all", &[]);
     }
 }
 
@@ -161,7 +194,7 @@ fn every_stress_case_converges_with_finite_fields_balance_and_bounds() {
 #[ignore = "finding: the local mass balance of high-contrast fracture scenes is round-off bound above 1e-10"]
 fn every_flow_stress_case_closes_the_mass_balance_to_1e_10() {
     for c in stress_cases() {
-        check(&c, 1, true, "balance");
+        check(&c, 1, true, "balance", &[]);
     }
 }
 
@@ -173,8 +206,8 @@ fn stress_cases_on_two_ranks() {
         "terzaghi-nu-0.499",
     ] {
         let path = repo().join(format!("cases/stress/{name}.toml"));
-        let s1 = check(&path, 1, false, "ranks");
-        let s2 = check(&path, 2, false, "ranks");
+        let s1 = check(&path, 1, false, "ranks", &[]);
+        let s2 = check(&path, 2, false, "ranks", &[]);
         assert_eq!(s1["dofs"], s2["dofs"], "{name}");
         // Printed, not asserted: at the 1e12 contrast the two partitions differ at the round-off
         // level of the balance (measured 1.2e-7 relative in inflow_left, see the ignored test).
@@ -203,5 +236,179 @@ fn sliver_mesh_with_circumcentres_is_refused_clearly() {
     assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
     for part in ["slivers.toml", "not Delaunay", "cell_centre = \"centroid\""] {
         assert!(stderr.contains(part), "`{part}` not in {stderr}");
+    }
+}
+
+/// Extremes over every fracture VTU of a [`check`] run: (min opening, max opening, max |pf - pf0|).
+fn fracture_extremes(label: &str, case_path: &Path, ranks: usize, pf0: f64) -> (f64, f64, f64) {
+    let name = case_path.file_stem().unwrap().to_string_lossy();
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(check_dir_name(label, &name, ranks));
+    let (mut lo, mut hi, mut dp) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
+    let mut files = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if !p.to_string_lossy().ends_with("_fractures.vtu") {
+            continue;
+        }
+        files += 1;
+        let names = float_arrays(&p);
+        for a in ["opening", "slip", "aperture"] {
+            assert!(
+                names.iter().any(|n| n == a),
+                "{name}: no {a} in {}",
+                p.display()
+            );
+        }
+        for w in vtu_array(&p, "opening") {
+            lo = lo.min(w);
+            hi = hi.max(w);
+        }
+        if names.iter().any(|n| n == "fracture_pressure") {
+            for x in vtu_array(&p, "fracture_pressure") {
+                dp = dp.max((x - pf0).abs());
+            }
+        }
+    }
+    assert!(files > 0, "{name}: no fracture VTU in {}", dir.display());
+    (lo, hi, dp)
+}
+
+/// One row of the kn tables: max opening, Newton and Krylov iterations, local mass balance (coupled
+/// scenes: with `-fp_mass_balance`), wall time.
+fn kn_row(kn: f64, s: &serde_json::Value, wmin: f64, wmax: f64, dp: f64) {
+    println!(
+        "kn {kn:8.1e} Pa/m: opening in [{wmin:.4e}, {wmax:.4e}] m, max |pf - pf0| {dp:.4e} Pa, kn max|w| / max|dp| {:.3}, steps {}, cuts {}, Newton {} (per step {}), Krylov {}, mass_balance_max_rel {:.2e}, global {:.2e}, wall {:.2} s",
+        kn * wmin.abs().max(wmax.abs()) / dp.max(1e-300),
+        s["steps"],
+        s["step_cuts"],
+        s["newton_iterations"],
+        s["newton_per_step"],
+        s["krylov_iterations"],
+        num(s, &["qoi", "mass_balance_max_rel"]),
+        num(s, &["qoi", "mass_balance_global_rel"]),
+        num(s, &["wall_time_s", "total"]),
+    );
+}
+
+/// Runs `case` once per kn (`--set fracture.0.normal_stiffness`) with the stress checks and asserts
+/// the opening's physics: the injection raises pf, the largest opening is positive and decreases
+/// strictly with kn, and for kn >= `stiff` the spring carries the fracture pressure:
+/// max |w| <= 2 max |pf - pf0| / kn.
+fn kn_sweep(case: &Path, prefix: &str, kns: &[f64], stiff: f64) {
+    let pf0 = case::load(case, &[]).unwrap().flow.initial_pressure;
+    let mut prev = f64::INFINITY;
+    for &kn in kns {
+        let set = format!("fracture.0.normal_stiffness={kn:e}");
+        let label = format!("{prefix}{kn:e}");
+        let s = check(case, 1, false, &label, &["--set", &set, "-fp_mass_balance"]);
+        let (wmin, wmax, dp) = fracture_extremes(&label, case, 1, pf0);
+        kn_row(kn, &s, wmin, wmax, dp);
+        assert!(
+            wmax > 0.0 && wmax < prev,
+            "kn {kn:e}: max opening {wmax:e} after {prev:e}"
+        );
+        assert!(dp > 0.0, "kn {kn:e}: the injection raises pf");
+        if kn >= stiff {
+            let w = wmin.abs().max(wmax.abs());
+            assert!(
+                w <= 2.0 * dp / kn,
+                "kn {kn:e}: |w| {w:e} above 2 dp / kn = {:e}",
+                2.0 * dp / kn
+            );
+        }
+        prev = wmax;
+    }
+}
+
+/// kn from 0 to 1e14 Pa/m on the coupled injection scene (interior fracture, so kn = 0 cuts no piece
+/// loose): every run converges with finite fields (incl. the fracture `opening`, `slip`,
+/// `aperture`); the largest opening decreases strictly with kn, so kn = 0 gives the largest; at
+/// kn = 1e10 and 1e14 (far above the rock's E / L ~ 7e6 Pa/m) the spring carries the fracture
+/// pressure, so max |w| <= 2 max |pf - pf0| / kn. No maximum principle holds (Biot coupling: the
+/// matrix pressure dips below its initial value), so no pressure bounds are asserted.
+#[test]
+fn kn_from_0_to_1e14_opening_decreases_and_vanishes_on_the_pressure_scale() {
+    let case = repo().join("cases/stress/kn-injection.toml");
+    kn_sweep(&case, "kn", &[0.0, 1e6, 1e10, 1e14], 1e10);
+}
+
+/// The compressed crack with penalty contact (kc = 1e10 Pa/m, 16 kPa load): the faces touch (the
+/// penalty needs a small interpenetration, opening < -w0) but stop within 5 load / kc of -w0; without
+/// contact the same crack interpenetrates by more than 100 load / kc.
+#[test]
+fn contact_stops_a_compressed_crack_at_minus_w0() {
+    let case = repo().join("cases/stress/contact-compressed.toml");
+    let c = case::load(&case, &[]).unwrap();
+    let (w0, kc, pf0) = (
+        c.fractures[0].aperture,
+        c.fractures[0].contact_stiffness,
+        c.flow.initial_pressure,
+    );
+    let load = 1.6e4;
+    let s = check(&case, 1, false, "contact", &["-fp_mass_balance"]);
+    let (wmin, wmax, dp) = fracture_extremes("contact", &case, 1, pf0);
+    kn_row(0.0, &s, wmin, wmax, dp);
+    println!(
+        "contact: interpenetration beyond w0 {:.3e} m, load / kc {:.3e} m",
+        -w0 - wmin,
+        load / kc
+    );
+    assert!(
+        wmin < -w0,
+        "the faces touch: min opening {wmin:e}, w0 {w0:e}"
+    );
+    assert!(
+        -w0 - wmin <= 5.0 * load / kc,
+        "interpenetration {:e}",
+        -w0 - wmin
+    );
+    let off = [
+        "--set",
+        "fracture.0.contact_stiffness=0",
+        "-fp_mass_balance",
+    ];
+    let s = check(&case, 1, false, "nocontact", &off);
+    let (wmin, wmax, dp) = fracture_extremes("nocontact", &case, 1, pf0);
+    kn_row(0.0, &s, wmin, wmax, dp);
+    println!(
+        "no contact: interpenetration beyond w0 {:.3e} m",
+        -w0 - wmin
+    );
+    assert!(-w0 - wmin > 100.0 * load / kc, "min opening {wmin:e}");
+}
+
+/// The cubic-law injection (nonlinear: k_f = w^2 / 12 at the current aperture) with kn from 1e8 to
+/// 1e12 Pa/m: every run converges (step cuts allowed) with finite fields, the largest opening
+/// decreases strictly with kn, and at 1e12 it is within 2 max |pf - pf0| / kn. Newton iterations
+/// per step are printed.
+#[test]
+fn cubic_law_with_kn_from_1e8_to_1e12() {
+    let case = repo().join("cases/cubic-law-injection.toml");
+    kn_sweep(&case, "cubic", &[1e8, 1e9, 1e10, 1e11, 1e12], 1e12);
+}
+
+/// The kn scene at its file's kn = 1e10 Pa/m on 1 and 2 ranks: the stress checks on both, the same
+/// DOFs, and the same largest opening and fracture pressure to 1e-6.
+#[test]
+fn kn_case_on_two_ranks() {
+    let case = repo().join("cases/stress/kn-injection.toml");
+    let pf0 = case::load(&case, &[]).unwrap().flow.initial_pressure;
+    let mut rows = Vec::new();
+    for ranks in [1, 2] {
+        let s = check(&case, ranks, false, "knranks", &["-fp_mass_balance"]);
+        let (wmin, wmax, dp) = fracture_extremes("knranks", &case, ranks, pf0);
+        kn_row(1e10, &s, wmin, wmax, dp);
+        rows.push((s, wmax, dp));
+    }
+    assert_eq!(rows[0].0["dofs"], rows[1].0["dofs"]);
+    for (what, a, b) in [
+        ("max opening", rows[0].1, rows[1].1),
+        ("max |dpf|", rows[0].2, rows[1].2),
+    ] {
+        println!(
+            "{what}: 1 rank {a:.10e}, 2 ranks {b:.10e}, relative difference {:.1e}",
+            (a - b).abs() / a
+        );
+        assert!((a - b).abs() <= 1e-6 * a.abs(), "{what}: {a:e} vs {b:e}");
     }
 }
