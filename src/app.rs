@@ -1087,6 +1087,9 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         .as_ref()
         .map(|m| m.dirichlet_exact.clone())
         .unwrap_or_default();
+    let contact = fmech
+        .as_ref()
+        .is_some_and(|fm| fm.law.iter().any(|l| l.contact > 0.0));
     let nonlinear = fmech.as_ref().is_some_and(|fm| {
         fm.law.iter().any(|l| l.contact > 0.0)
             || fm
@@ -1101,7 +1104,23 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     if nonlinear {
         // Nonlinear physics (cubic law from the opening, contact): Newton with a backtracking line
         // search instead of the recipes' single linear solve; the user's options still win.
+        if contact {
+            // Penalty contact switches its active set between iterations; the backtracking search
+            // then takes ever shorter steps (measured: 25 iterations, residual / 2.6, on
+            // cases/stress/contact-compressed.toml), while full steps converge in 3 to 4.
+            Options::set_default("-snes_linesearch_type", "basic")
+                .map_err(|e| AppError::Run(e.to_string()))?;
+        }
         Options::apply_defaults_text(NEWTON_DEFAULTS).map_err(|e| AppError::Run(e.to_string()))?;
+        // Every recipe file says `-snes_type ksponly` (one linear solve: right for linear scenes).
+        // Given with `-options_file`, it would win over the defaults above and a nonlinear step
+        // would end after one linear solve, unconverged but reported as converged.
+        let ksponly =
+            Options::get_string("-snes_type").map_err(|e| AppError::Run(e.to_string()))?;
+        if ksponly.as_deref() == Some("ksponly") {
+            Options::set("-snes_type", "newtonls").map_err(|e| AppError::Run(e.to_string()))?;
+            rep.say("note: the scene is nonlinear (contact or cubic law): `-snes_type ksponly` from the options is replaced by `newtonls` (Newton), since one linear solve would not converge a step");
+        }
     }
     solver::apply_recipe(recipe).map_err(AppError::Run)?;
     let (lo, hi) = dofs.range(rank);

@@ -76,20 +76,6 @@ fn check_dir_name(label: &str, name: &str, ranks: usize) -> String {
     format!("stress_{label}_{name}_{ranks}")
 }
 
-/// Options a stress case needs on the command line: Newton on penalty contact needs full steps (with
-/// the default backtracking line search it stalls in the undrained step of `contact-compressed`:
-/// 25 iterations, residual down by a factor 2.6 only).
-fn case_args(case_path: &Path) -> &'static [&'static str] {
-    if case_path
-        .file_stem()
-        .is_some_and(|s| s == "contact-compressed")
-    {
-        &["-snes_linesearch_type", "basic"]
-    } else {
-        &[]
-    }
-}
-
 /// Runs one stress case with `args` and checks it (the mass balance to 1e-10 only when
 /// `strict_balance`); returns the summary.
 fn check(
@@ -106,12 +92,7 @@ fn check(
         .into_owned();
     // Tests run in parallel: each has its own output directories.
     let out = out_dir(&check_dir_name(label, &name, ranks));
-    let s = run_ok(
-        ranks,
-        case_path,
-        &out,
-        &[case_args(case_path), args].concat(),
-    );
+    let s = run_ok(ranks, case_path, &out, args);
     assert_eq!(s["status"], "ok", "{name}");
     all_finite(&s, &name);
     let c = case::load(case_path, &[]).unwrap();
@@ -411,4 +392,32 @@ fn kn_case_on_two_ranks() {
         );
         assert!((a - b).abs() <= 1e-6 * a.abs(), "{what}: {a:e} vs {b:e}");
     }
+}
+
+/// A recipe file (they all say `-snes_type ksponly`) given to a nonlinear scene still runs Newton:
+/// the compressed crack with contact under MUMPS (`poro-direct.opts`) takes more than one iteration
+/// per step and reaches the default recipe's opening to 1e-6 of w0. (Before the fix: one linear
+/// solve per step, reported as converged.)
+#[test]
+fn a_recipe_file_does_not_turn_newton_off_in_a_nonlinear_scene() {
+    let case = repo().join("cases/stress/contact-compressed.toml");
+    let c = case::load(&case, &[]).unwrap();
+    let (w0, pf0) = (c.fractures[0].aperture, c.flow.initial_pressure);
+    let direct = ["-options_file", "petsc-options/poro-direct.opts"];
+    let s = check(&case, 1, false, "recipe_direct", &direct);
+    let (wmin_d, wmax_d, _) = fracture_extremes("recipe_direct", &case, 1, pf0);
+    let per_step: Vec<u64> = s["newton_per_step"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .collect();
+    let s = check(&case, 1, false, "recipe_default", &[]);
+    let (wmin, wmax, _) = fracture_extremes("recipe_default", &case, 1, pf0);
+    println!(
+        "MUMPS: Newton per step {per_step:?}, opening in [{wmin_d:.6e}, {wmax_d:.6e}]; default: Newton per step {}, opening in [{wmin:.6e}, {wmax:.6e}]",
+        s["newton_per_step"]
+    );
+    assert!(per_step.iter().any(|&n| n > 1), "{per_step:?}");
+    assert!((wmin - wmin_d).abs() <= 1e-6 * w0 && (wmax - wmax_d).abs() <= 1e-6 * w0);
 }
