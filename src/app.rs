@@ -1101,15 +1101,25 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     // PETSc objects.
     let recipe = default_recipe(mech_on, flow_on);
     if nonlinear {
-        // Nonlinear physics (cubic law from the opening, contact): Newton instead of the recipes'
-        // single linear solve; the user's options still win. With contact, full steps (the
-        // semismooth Newton settles the active set in a few iterations, where a backtracking line
-        // search creeps with tiny steps across the kinks); otherwise backtracking.
+        // Nonlinear physics (cubic law from the opening, contact): Newton with a backtracking line
+        // search instead of the recipes' single linear solve; the user's options still win.
         if contact {
-            Options::apply_defaults_text("-snes_linesearch_type basic\n")
+            // Penalty contact switches its active set between iterations; the backtracking search
+            // then takes ever shorter steps (measured: 25 iterations, residual / 2.6, on
+            // cases/stress/contact-compressed.toml), while full steps converge in 3 to 4.
+            Options::set_default("-snes_linesearch_type", "basic")
                 .map_err(|e| AppError::Run(e.to_string()))?;
         }
         Options::apply_defaults_text(NEWTON_DEFAULTS).map_err(|e| AppError::Run(e.to_string()))?;
+        // Every recipe file says `-snes_type ksponly` (one linear solve: right for linear scenes).
+        // Given with `-options_file`, it would win over the defaults above and a nonlinear step
+        // would end after one linear solve, unconverged but reported as converged.
+        let ksponly =
+            Options::get_string("-snes_type").map_err(|e| AppError::Run(e.to_string()))?;
+        if ksponly.as_deref() == Some("ksponly") {
+            Options::set("-snes_type", "newtonls").map_err(|e| AppError::Run(e.to_string()))?;
+            rep.say("note: the scene is nonlinear (contact or cubic law): `-snes_type ksponly` from the options is replaced by `newtonls` (Newton), since one linear solve would not converge a step");
+        }
     }
     solver::apply_recipe(recipe).map_err(AppError::Run)?;
     let (lo, hi) = dofs.range(rank);
