@@ -821,6 +821,20 @@ fn fracture_well_rates(f: &crate::system::FlowData, fs: &Fieldset) -> BTreeMap<S
     q
 }
 
+/// Multiplier of the fixed-stress term b^2 / K_dr (PETSc option `-fp_fixed_stress_scale`, default 1).
+fn fixed_stress_scale() -> Result<f64, AppError> {
+    let key = "-fp_fixed_stress_scale";
+    match Options::get_string(key)? {
+        None => Ok(1.0),
+        Some(v) => match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+            _ => Err(AppError::Input(format!(
+                "PETSc option {key}: `{v}` is not a number >= 0; give e.g. {key} 1"
+            ))),
+        },
+    }
+}
+
 /// Exact preallocation of the pressure-pressure block in the numbering of the "p" split (matrix
 /// and fracture pressures): TPFA faces and the DFM pairs `fracture_pairs` (global DOFs).
 fn pressure_preallocation(
@@ -1240,7 +1254,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     if mech_on && flow_on && schur && !Options::has("-pc_fieldsplit_schur_precondition")? {
         let d = d_matrix.expect("mechanics");
         let k_dr = 0.5 * (d[(0, 0)] + d[(0, 1)]);
-        let coef = biot * biot / k_dr;
+        let coef = fixed_stress_scale()? * biot * biot / k_dr;
         let (dn, on) = pressure_preallocation(
             &system.flow.as_ref().expect("flow").tpfa,
             &dofs,

@@ -1,0 +1,77 @@
+//! Solver recipes on the coupled scene with split-node fractures (issue 6): the two-V-cycle recipe
+//! on "u" and the fixed-stress multiplier option.
+
+mod common;
+use common::*;
+
+fn krylov_per_step(s: &serde_json::Value) -> Vec<f64> {
+    s["krylov_per_step"]
+        .as_array()
+        .expect("krylov_per_step")
+        .iter()
+        .map(|v| v.as_f64().expect("a number"))
+        .collect()
+}
+
+/// Krylov iterations per step of the four-fractures scene, h = 0.3, three steps, with `extra`.
+fn four_fractures(name: &str, extra: &[&str]) -> Vec<f64> {
+    let case = repo().join("cases/four-fractures-conductive.toml");
+    let mut args = SHORT.to_vec();
+    args.extend_from_slice(extra);
+    krylov_per_step(&run_ok(1, &case, &out_dir(name), &args))
+}
+
+const SHORT: [&str; 6] = [
+    "--set",
+    "mesh.size=0.3",
+    "--set",
+    "time.end=250",
+    "--set",
+    "time.output_times=[250.0]",
+];
+
+/// Two V-cycles per application on "u" need fewer FGMRES iterations than one on every step
+/// after the undrained one (one V-cycle is the weak part on this scene; see docs/performance.md).
+#[test]
+fn two_v_cycles_on_u_cut_the_iterations_of_the_four_fractures_scene() {
+    let k1 = four_fractures("ff_default", &[]);
+    let k2 = four_fractures(
+        "ff_2v",
+        &["-options_file", "petsc-options/poro-fieldsplit-2v.opts"],
+    );
+    println!("Krylov per step: one V-cycle {k1:?}, two {k2:?}");
+    assert_eq!(k1.len(), k2.len(), "same steps");
+    assert!(k1.len() >= 3, "t = 0 and two steps: {k1:?}");
+    for (a, b) in k1.iter().zip(&k2).skip(1) {
+        assert!(
+            b < a,
+            "two V-cycles should need fewer iterations: {k1:?} against {k2:?}"
+        );
+    }
+}
+
+/// A bad `-fp_fixed_stress_scale` is a one-line input error naming the option.
+#[test]
+fn bad_fixed_stress_scale_is_an_input_error() {
+    let case = repo().join("cases/terzaghi.toml");
+    for bad in ["abc", "-1"] {
+        let out = out_dir(&format!("fs_bad_{bad}"));
+        let o = run(1, &case, &out, &["-fp_fixed_stress_scale", bad]);
+        let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "stderr: {stderr}");
+        assert!(!stderr.contains("panicked"), "panic: {stderr}");
+        let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(lines.len(), 1, "one line: {stderr}");
+        assert!(stderr.contains("-fp_fixed_stress_scale"), "{stderr}");
+        assert!(stderr.contains(bad), "{stderr}");
+    }
+}
+
+/// The multiplier reaches the preconditioner: 4 b^2/K_dr changes the iteration counts.
+#[test]
+fn fixed_stress_scale_changes_the_preconditioner() {
+    let k1 = four_fractures("fs_1", &[]);
+    let k4 = four_fractures("fs_4", &["-fp_fixed_stress_scale", "4"]);
+    println!("Krylov per step: scale 1 {k1:?}, scale 4 {k4:?}");
+    assert_ne!(k1, k4);
+}
