@@ -291,6 +291,25 @@ end = 1.0
 steps = 1
 "#;
 
+    /// With fractures the P1-P0 stabilization follows the matrix faces the DFM keeps (it was
+    /// silently off before: the face list changed length).
+    #[test]
+    fn stabilization_stays_on_with_fractures() {
+        let case = crate::case::from_str(CASE, "stab.toml", &[]).expect("case");
+        let mesh = crate::app::build_mesh(&case).expect("mesh");
+        let flow = crate::scene::build(&case, &mesh)
+            .expect("scene")
+            .flow
+            .unwrap();
+        assert!(flow.fractures.is_some());
+        assert_eq!(flow.stabilization.len(), flow.tpfa.faces.len());
+        let (lam, mu) = mechanics::lame(1.0e9, 0.3);
+        for (s, f) in flow.stabilization.iter().zip(&flow.tpfa.faces) {
+            let expect = f.length * f.length / (4.0 * (lam + 2.0 * mu));
+            assert!((s - expect).abs() <= 1e-12 * expect, "{s} vs {expect}");
+        }
+    }
+
     /// The full coupled Jacobian (u, p, pf blocks) with the cubic law and contact against central
     /// finite differences of the residual, each entry relative to the largest entry of its row
     /// within its block.
