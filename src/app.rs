@@ -301,6 +301,26 @@ fn compute_errors(
     out
 }
 
+/// Openings and slips at the two ends of every fracture cell, from the gathered displacement (on
+/// the split mesh).
+fn face_jumps(fm: &crate::system::FractureMechanics, fs: &Fieldset) -> Vec<([f64; 2], [f64; 2])> {
+    fm.faces
+        .iter()
+        .zip(&fm.geometry)
+        .map(|(f, g)| {
+            let mut u = [0.0; 8];
+            for side in 0..2 {
+                for e in 0..2 {
+                    let v = fs.u[f[side][e] as usize];
+                    u[4 * side + 2 * e] = v[0];
+                    u[4 * side + 2 * e + 1] = v[1];
+                }
+            }
+            crate::physics::interface::end_jumps(&u, g)
+        })
+        .collect()
+}
+
 /// Sneddon's crack: relative L2 error of the opening over the crack without the 10% of its length
 /// nearest each tip (|s| <= 0.8 a), with the opening linear on each fracture cell (5-point Gauss on
 /// the clipped piece). Computed from the gathered fields, so the same on every rank.
@@ -317,14 +337,9 @@ fn opening_error(mesh: &Mesh, system: &System, fs: &Fieldset, exact: &Exact) -> 
     let fm = system.fmech.as_ref()?;
     let smax = 0.8 * half_length;
     let (mut num, mut den) = (0.0, 0.0);
-    for (k, f) in fm.faces.iter().enumerate() {
-        let n = fm.geometry[k].normal;
+    for (f, (w, _)) in fm.faces.iter().zip(face_jumps(fm, fs)) {
         let x = [mesh.points[f[0][0] as usize], mesh.points[f[0][1] as usize]];
         let s = x.map(|p| (p[0] - centre[0]) * tangent[0] + (p[1] - centre[1]) * tangent[1]);
-        let w = [0, 1].map(|e| {
-            let (up, um) = (fs.u[f[0][e] as usize], fs.u[f[1][e] as usize]);
-            (up[0] - um[0]) * n[0] + (up[1] - um[1]) * n[1]
-        });
         let (lo, hi) = (s[0].min(s[1]).max(-smax), s[0].max(s[1]).min(smax));
         if hi <= lo || (s[1] - s[0]).abs() == 0.0 {
             continue;
@@ -575,17 +590,7 @@ fn fracture_cell_data(system: &System, fs: &Fieldset, flow_apertures: &[f64]) ->
         let mut slip = Vec::with_capacity(fm.faces.len());
         let mut aperture = Vec::with_capacity(fm.faces.len());
         let mut hyd = Vec::with_capacity(fm.faces.len());
-        for (k, f) in fm.faces.iter().enumerate() {
-            let mut u = [0.0; 8];
-            for side in 0..2 {
-                for e in 0..2 {
-                    let v = fs.u[f[side][e] as usize];
-                    u[4 * side + 2 * e] = v[0];
-                    u[4 * side + 2 * e + 1] = v[1];
-                }
-            }
-            let g = &fm.geometry[k];
-            let (w, sl) = interface::end_jumps(&u, g);
+        for (k, (w, sl)) in face_jumps(fm, fs).into_iter().enumerate() {
             let wn = 0.5 * (w[0] + w[1]);
             opening.push(wn);
             slip.push(0.5 * (sl[0] + sl[1]));
@@ -1465,14 +1470,10 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             q.insert("displacement_x_max_abs".into(), ux);
         }
         if let Some(fm) = &system.fmech {
-            let mut wmax = f64::NEG_INFINITY;
-            for (k, f) in fm.faces.iter().enumerate() {
-                let n = fm.geometry[k].normal;
-                for (&p, &m) in f[0].iter().zip(&f[1]) {
-                    let (up, um) = (fs.u[p as usize], fs.u[m as usize]);
-                    wmax = wmax.max((up[0] - um[0]) * n[0] + (up[1] - um[1]) * n[1]);
-                }
-            }
+            let wmax = face_jumps(fm, fs)
+                .iter()
+                .flat_map(|(w, _)| *w)
+                .fold(f64::NEG_INFINITY, f64::max);
             if wmax.is_finite() {
                 q.insert("opening_max".into(), wmax);
             }

@@ -484,16 +484,6 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
         } else {
             1.0
         };
-        let stabilization = if mech_on && case.flow.stabilization > 0.0 {
-            let (lam, mu) = mechanics::lame(mat.young_modulus, mat.poisson_ratio);
-            let coef = case.flow.stabilization / (4.0 * (lam + 2.0 * mu));
-            tpfa.faces
-                .iter()
-                .map(|f| coef * f.length * f.length)
-                .collect()
-        } else {
-            vec![0.0; tpfa.faces.len()]
-        };
         // Fractures: DFM connections replace the matrix faces across fracture edges.
         let mut tpfa = tpfa;
         let fractures = if case.fractures.is_empty() {
@@ -560,11 +550,8 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
                 owner: Vec::new(),
             })
         };
-        // The DFM removes the matrix faces across fracture edges: the stabilization follows the
-        // remaining faces (same coefficient per face length squared).
-        let stabilization = if stabilization.len() == tpfa.faces.len() {
-            stabilization
-        } else if mech_on && case.flow.stabilization > 0.0 {
+        // On the final face list (the DFM removes the matrix faces across fracture edges).
+        let stabilization = if mech_on && case.flow.stabilization > 0.0 {
             let (lam, mu) = mechanics::lame(mat.young_modulus, mat.poisson_ratio);
             let coef = case.flow.stabilization / (4.0 * (lam + 2.0 * mu));
             tpfa.faces

@@ -1201,10 +1201,10 @@ impl System<'_> {
         }
         for &k in &self.fracture_boundary {
             let (fc, alpha0, pb, xe) = fr.boundary[k as usize];
-            let (_, da) = self.boundary_alpha(fc, alpha0, x);
             if !cp.cubic[fc as usize] {
                 continue;
             }
+            let (_, da) = self.boundary_alpha(fc, alpha0, x);
             let unit = crate::physics::flow::boundary_pressure_flux(
                 1.0,
                 f.mobility,
