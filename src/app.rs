@@ -827,17 +827,54 @@ fn fracture_well_rates(f: &crate::system::FlowData, fs: &Fieldset) -> BTreeMap<S
 }
 
 /// Multiplier of the fixed-stress term b^2 / K_dr (PETSc option `-fp_fixed_stress_scale`, default 1).
-fn fixed_stress_scale() -> Result<f64, AppError> {
-    let key = "-fp_fixed_stress_scale";
+/// Default of `-fp_mass_balance_tol`: the global mass balance `max_i |R_i| / max_i S_i` of the
+/// flow rows that a converged step is refined to (issue 6, stress suite).
+pub const DEFAULT_BALANCE_TOL: f64 = 1e-10;
+
+/// Mass-balance refinement of the run: steps refined, extra solves, worst balance after it.
+#[derive(Default, Debug, Clone, Copy)]
+struct Correction {
+    steps: u64,
+    solves: u64,
+    worst: f64,
+}
+
+/// `max_i |R_i| / max_i S_i` over the flow rows of every rank at `x` (`r` is the residual at `x`).
+fn global_balance(
+    system: &System,
+    world: &SimpleCommunicator,
+    gather: &mut Gather,
+    x: &Vector,
+    r: &Vector,
+    st: &solver::StepState,
+) -> Result<f64, AppError> {
+    let xl = gather.values(x)?;
+    let mut scratch = r.duplicate()?;
+    let mb = solver::local_mass_balance(system, &xl, st, r, &mut scratch, false)?;
+    let mut g = [0.0; 2];
+    world.all_reduce_into(
+        &[mb.max_residual, mb.max_scale][..],
+        &mut g[..],
+        SystemOperation::max(),
+    );
+    Ok(if g[1] > 0.0 { g[0] / g[1] } else { 0.0 })
+}
+
+/// A PETSc option holding a number >= 0, `default` when absent.
+fn option_f64(key: &str, default: f64) -> Result<f64, AppError> {
     match Options::get_string(key)? {
-        None => Ok(1.0),
+        None => Ok(default),
         Some(v) => match v.trim().parse::<f64>() {
             Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
             _ => Err(AppError::Input(format!(
-                "PETSc option {key}: `{v}` is not a number >= 0; give e.g. {key} 1"
+                "PETSc option {key}: `{v}` is not a number >= 0; give e.g. {key} {default}"
             ))),
         },
     }
+}
+
+fn fixed_stress_scale() -> Result<f64, AppError> {
+    option_f64("-fp_fixed_stress_scale", 1.0)
 }
 
 /// Exact preallocation of the pressure-pressure block in the numbering of the "p" split (matrix
@@ -997,6 +1034,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     world.process_at_rank(0).broadcast_into(&mut owner[..]);
     let part = Partition::from_cell_owner(&mesh, nranks, owner);
     let t_partition = t0.elapsed().as_secs_f64();
+    // Scene, DOFs, system, PETSc objects: up to the time loop.
+    let t_setup0 = Instant::now();
 
     // Scene, DOFs, system.
     let Scene {
@@ -1309,6 +1348,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     }
     Stage::pop()?;
 
+    let t_setup = t_setup0.elapsed().as_secs_f64();
+
     // Time loop.
     let mut stepper = crate::stepping::Stepper::new(&case.time, !flow_on);
     let outputs: Vec<f64> = case.time.output_times.clone();
@@ -1348,6 +1389,14 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     let mass_balance_full = Options::has("-fp_mass_balance")?;
     // Newton and Krylov iterations of failed (cut) attempts.
     let mut failed_iterations = (0usize, 0usize);
+    // Mass-balance refinement: a converged step whose flow rows balance worse than
+    // max|R_i| / max S_i <= tol gets up to `corrections` further solves from its state.
+    let balance_tol = option_f64("-fp_mass_balance_tol", DEFAULT_BALANCE_TOL)?;
+    let balance_corrections = option_f64("-fp_mass_balance_corrections", 3.0)? as usize;
+    // The balance at which a correction last gained less than a digit (the round-off level of the
+    // scene): later steps are refined only when they are well above it.
+    let mut balance_floor = 0.0f64;
+    let mut corrections = Correction::default();
 
     // One solve of a step of length dt from the current state; returns (newton, krylov) or None on failure.
     let mut solve_step = |dt: f64,
@@ -1397,6 +1446,53 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             x.copy_from(&backup)?;
             return Ok(None);
         }
+        let (mut newton, mut krylov, mut res) =
+            (report.newton_iterations, report.krylov_iterations, res);
+        if system.flow.is_some() && balance_tol > 0.0 && balance_corrections > 0 {
+            let mut g = global_balance(&system, world, gather, x, &r, &step_state.borrow())?;
+            let mut k = 0;
+            while g > balance_tol.max(10.0 * balance_floor) && k < balance_corrections {
+                backup.copy_from(x)?;
+                stage_solve.push()?;
+                let t0 = Instant::now();
+                let rep = snes.solve(x);
+                let rn = match &rep {
+                    Ok(_) => snes.residual_norm(x, &mut r).unwrap_or(f64::NAN),
+                    Err(_) => f64::NAN,
+                };
+                t_solve += t0.elapsed().as_secs_f64();
+                Stage::pop()?;
+                k += 1;
+                let rep = rep?;
+                corrections.solves += 1;
+                newton += rep.newton_iterations;
+                krylov += rep.krylov_iterations;
+                let g_new = if rep.converged && rn.is_finite() {
+                    global_balance(&system, world, gather, x, &r, &step_state.borrow())?
+                } else {
+                    f64::INFINITY
+                };
+                if g_new.is_nan() || g_new > g {
+                    // Worse (or failed): keep the state before this correction.
+                    x.copy_from(&backup)?;
+                    snes.residual_norm(x, &mut r)?;
+                    balance_floor = balance_floor.max(g);
+                    break;
+                }
+                res = rn;
+                let stalled = g_new > 0.1 * g;
+                g = g_new;
+                if stalled {
+                    // Less than a digit gained: the balance is at the round-off of the scene.
+                    balance_floor = balance_floor.max(g);
+                    break;
+                }
+            }
+            if k > 0 {
+                corrections.steps += 1;
+            }
+            corrections.worst = corrections.worst.max(g);
+        }
         // Local mass balance of every cell at the converged state (r holds the residual at x): the
         // largest |R_i| / sum_k |r_ik| over cells and steps, and max |R| / max sum |r| for comparison;
         // flow-only scenes, or every flow scene with `-fp_mass_balance`, which adds the resolution
@@ -1426,11 +1522,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             mass_balance.explained = mass_balance.explained.max(g[4]);
             mass_balance.cells_above_target += above;
         }
-        Ok(Some((
-            report.newton_iterations,
-            report.krylov_iterations,
-            res,
-        )))
+        Ok(Some((newton, krylov, res)))
     };
 
     let mut step_index = 0usize;
@@ -1661,6 +1753,17 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             summary.qoi.insert(key.into(), v);
         }
     }
+    if flow_on && balance_tol > 0.0 {
+        // Mass-balance refinement (`-fp_mass_balance_tol`): how often it acted, and the worst
+        // global balance of the flow rows after it over the steps.
+        for (key, v) in [
+            ("mass_balance_refined_steps", corrections.steps as f64),
+            ("mass_balance_refinement_solves", corrections.solves as f64),
+            ("mass_balance_global_refined", corrections.worst),
+        ] {
+            summary.qoi.insert(key.into(), v);
+        }
+    }
     summary.qoi_history = qoi_history
         .into_iter()
         .map(|(time, values)| ErrorRecord {
@@ -1671,6 +1774,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     let s = stats.borrow();
     summary.add_time("mesh", t_mesh);
     summary.add_time("partition", t_partition);
+    summary.add_time("setup", t_setup);
     summary.add_time("assembly", s.jacobian_time + s.residual_time);
     summary.add_time("preconditioner_setup", pc_setup);
     summary.add_time(

@@ -25,8 +25,37 @@ pub struct Partition {
     pub edge_cut: usize,
 }
 
-/// Dual graph of the triangles in CSR form (METIS input): neighbours across shared edges.
+/// Dual graph of the triangles in CSR form (METIS input): neighbours across shared edges, each
+/// row sorted.
 pub fn dual_graph(mesh: &Mesh) -> (Vec<metis::Idx>, Vec<metis::Idx>) {
+    let pairs = adjacent_cells(mesh);
+    let n = mesh.triangles.len();
+    let mut xadj = vec![0 as metis::Idx; n + 1];
+    for &(a, b) in &pairs {
+        xadj[a as usize + 1] += 1;
+        xadj[b as usize + 1] += 1;
+    }
+    for c in 0..n {
+        xadj[c + 1] += xadj[c];
+    }
+    let mut next: Vec<metis::Idx> = xadj[..n].to_vec();
+    let mut adjncy = vec![0 as metis::Idx; xadj[n] as usize];
+    for &(a, b) in &pairs {
+        for (from, to) in [(a, b), (b, a)] {
+            let k = &mut next[from as usize];
+            adjncy[*k as usize] = to as metis::Idx;
+            *k += 1;
+        }
+    }
+    for c in 0..n {
+        adjncy[xadj[c] as usize..xadj[c + 1] as usize].sort_unstable();
+    }
+    (xadj, adjncy)
+}
+
+/// Every pair of distinct triangles that share an edge, `(smaller, larger)` (an edge shared by
+/// more than two triangles gives every pair among them).
+fn adjacent_cells(mesh: &Mesh) -> Vec<(u32, u32)> {
     let mut edges: Vec<(u32, u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
     for (c, t) in mesh.triangles.iter().enumerate() {
         for k in 0..3 {
@@ -35,31 +64,17 @@ pub fn dual_graph(mesh: &Mesh) -> (Vec<metis::Idx>, Vec<metis::Idx>) {
         }
     }
     edges.sort_unstable();
-    let mut adj: Vec<Vec<metis::Idx>> = vec![Vec::new(); mesh.triangles.len()];
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j].0 == edges[i].0 && edges[j].1 == edges[i].1 {
-            j += 1;
-        }
-        for a in i..j {
-            for b in i..j {
-                if a != b {
-                    adj[edges[a].2 as usize].push(edges[b].2 as metis::Idx);
+    let mut pairs = Vec::with_capacity(edges.len() / 2 + 1);
+    for run in edges.chunk_by(|x, y| x.0 == y.0 && x.1 == y.1) {
+        for (i, a) in run.iter().enumerate() {
+            for b in &run[i + 1..] {
+                if a.2 != b.2 {
+                    pairs.push((a.2.min(b.2), a.2.max(b.2)));
                 }
             }
         }
-        i = j;
     }
-    let mut xadj = Vec::with_capacity(adj.len() + 1);
-    let mut adjncy = Vec::new();
-    xadj.push(0);
-    for mut a in adj {
-        a.sort_unstable();
-        adjncy.extend_from_slice(&a);
-        xadj.push(adjncy.len() as metis::Idx);
-    }
-    (xadj, adjncy)
+    pairs
 }
 
 /// Partitions the cells into `num_ranks` parts with METIS (k-way); one rank gets everything.
@@ -100,16 +115,14 @@ impl Partition {
         }
         let (cell_new, cell_start) = renumber(&cell_owner, num_ranks);
         let (node_new, node_start) = renumber(&node_owner, num_ranks);
-        let (xadj, adjncy) = dual_graph(mesh);
-        let mut cut = 0;
-        for c in 0..mesh.num_cells() {
-            for k in xadj[c]..xadj[c + 1] {
-                let d = adjncy[k as usize] as usize;
-                if d > c && cell_owner[d] != cell_owner[c] {
-                    cut += 1;
-                }
-            }
-        }
+        let cut = if num_ranks > 1 {
+            adjacent_cells(mesh)
+                .iter()
+                .filter(|&&(a, b)| cell_owner[a as usize] != cell_owner[b as usize])
+                .count()
+        } else {
+            0
+        };
         Partition {
             num_ranks,
             cell_owner,

@@ -163,20 +163,97 @@ fn every_stress_case_converges_with_finite_fields_balance_and_bounds() {
     }
 }
 
-/// The local mass balance to 1e-10 on every flow-only stress case. Ignored: it does not hold, and
-/// not because of the solver. Measured `qoi.mass_balance_max_rel` (default recipe / MUMPS LU):
-/// angle-5-degrees 1.1e-9 / 1.2e-9, perm-ratio-1e-8 5.6e-10 / 1.4e-9, perm-ratio-1e12 6.1e-7 /
-/// 8.4e-7, random-200-fractures 5.7e-10 / 6.1e-10; near-boundary-tip 1.4e-11 and slivers 2.0e-12
-/// pass. An exact LU solve gives the same level, so the cell residuals are at round-off of the
-/// flux differences `T (p_i - p_j)` against the largest cell term: the measure needs a
-/// round-off-aware scale before 1e-10 can be asked of high-contrast scenes. Run with
-/// `cargo test --release --test cli_stress -- --ignored`.
+/// The local mass balance to 1e-10 relative (`|R_i| <= 1e-10 S_i`) in every cell of every
+/// flow-only stress case, with the default recipe. Ignored: it does not hold, and not because of the
+/// solver. Measured `qoi.mass_balance_max_rel` (default recipe / MUMPS LU): angle-5-degrees
+/// 1.1e-9 / 1.2e-9, perm-ratio-1e-8 5.6e-10 / 1.4e-9, perm-ratio-1e12 6.1e-7 / 8.4e-7,
+/// random-200-fractures 5.7e-10 / 6.1e-10; near-boundary-tip 1.4e-11 and slivers 2.0e-12 pass. An
+/// exact LU solve gives the same level: the cell residuals are at the round-off of the flux
+/// differences `T (p_i - p_j)` against the cell's own terms. The round-off-aware form of the same
+/// check, which holds, is [`every_stress_case_balances_to_the_resolution_of_its_unknowns`]. Run
+/// with `cargo test --release --test cli_stress -- --ignored`.
 #[test]
 #[ignore = "finding: the local mass balance of high-contrast fracture scenes is round-off bound above 1e-10"]
 fn every_flow_stress_case_closes_the_mass_balance_to_1e_10() {
     for c in stress_cases() {
         check(&c, 1, true, "balance", &[]);
     }
+}
+
+/// Every stress case (flow-only and coupled), converged (MUMPS LU plus two Newton corrections):
+/// in every cell and step `|R_i| <= 1e-12 S_i + Q_i`, `Q_i = eps (|J| |x|)_i` the change of the
+/// cell residual that rounding the unknowns to double precision alone causes
+/// (`qoi.mass_balance_explained <= 1`; see tests/cli_mass_balance.rs), so a fortiori to 1e-10
+/// wherever double precision resolves it.
+#[test]
+fn every_stress_case_balances_to_the_resolution_of_its_unknowns() {
+    let converged = [
+        "-fp_mass_balance",
+        "-options_file",
+        "petsc-options/poro-direct.opts",
+        "-snes_type",
+        "newtonls",
+        "-snes_linesearch_type",
+        "basic",
+        "-snes_convergence_test",
+        "skip",
+        "-snes_max_it",
+        "3",
+    ];
+    for c in stress_cases() {
+        let name = c.file_stem().unwrap().to_string_lossy().into_owned();
+        let s = run_ok(
+            1,
+            &c,
+            &out_dir(&format!("stress_resolved_{name}")),
+            &converged,
+        );
+        let [rel, floor, explained, global] = [
+            "mass_balance_max_rel",
+            "mass_balance_floor_rel",
+            "mass_balance_explained",
+            "mass_balance_global_rel",
+        ]
+        .map(|k| num(&s, &["qoi", k]));
+        println!(
+            "{name}: max |R_i|/S_i {rel:.2e}, floor max Q_i/S_i {floor:.2e}, max |R_i|/(1e-12 S_i + Q_i) {explained:.2}, max|R|/max S {global:.2e}"
+        );
+        assert!(explained <= 1.0, "{name}: {explained}");
+    }
+}
+
+/// The mass-balance refinement (`-fp_mass_balance_tol`, default 1e-10): with a 1e8 s step the
+/// default recipe's converged Krylov solve leaves the flow rows of Terzaghi's column unbalanced
+/// (measured max|R| / max S = 1.5e-2 without the refinement); further solves from the step's state
+/// bring it to the round-off level of the scene (1.8e-9 measured, MUMPS LU gives the same).
+#[test]
+fn mass_balance_refinement_repairs_a_huge_step() {
+    let case = repo().join("cases/stress/terzaghi-dt-1e8.toml");
+    let off = run_ok(
+        1,
+        &case,
+        &out_dir("refine_off"),
+        &["-fp_mass_balance", "-fp_mass_balance_tol", "0"],
+    );
+    let on = run_ok(1, &case, &out_dir("refine_on"), &["-fp_mass_balance"]);
+    let g_off = num(&off, &["qoi", "mass_balance_global_rel"]);
+    let g_on = num(&on, &["qoi", "mass_balance_global_rel"]);
+    let refined = num(&on, &["qoi", "mass_balance_refined_steps"]);
+    println!("terzaghi-dt-1e8: max|R|/max S without refinement {g_off:.2e}, with {g_on:.2e} ({refined} steps refined)");
+    assert!(g_off > 1e-4, "{g_off:e}");
+    assert!(g_on < 1e-8, "{g_on:e}");
+    assert!(refined >= 1.0);
+    assert!(off["qoi"].get("mass_balance_refined_steps").is_none());
+    // Bad values are refused with the option's name.
+    let o = run(
+        1,
+        &case,
+        &out_dir("refine_bad"),
+        &["-fp_mass_balance_tol", "abc"],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("-fp_mass_balance_tol"), "{stderr}");
 }
 
 #[test]

@@ -11,10 +11,11 @@ use std::io;
 use std::path::Path;
 
 /// Wall-time keys the driver is expected to fill (seconds).
-pub const WALL_TIME_KEYS: [&str; 7] = [
+pub const WALL_TIME_KEYS: [&str; 8] = [
     "total",
     "mesh",
     "partition",
+    "setup",
     "assembly",
     "preconditioner_setup",
     "solve",

@@ -12,7 +12,7 @@
 
 use super::atomic::write_atomic_with;
 use base64::engine::general_purpose::STANDARD;
-use base64::Engine;
+use base64::write::EncoderWriter;
 use std::io::{self, Write};
 use std::path::Path;
 
@@ -63,24 +63,21 @@ impl FieldData<'_> {
         }
     }
 
-    fn bytes(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(self.len() * self.ncomp() * 8);
-        let mut push = |x: f64| out.extend_from_slice(&x.to_le_bytes());
+    /// Streams the little-endian Float64 values (2D vectors padded with z = 0, symmetric
+    /// tensors as full 3x3) into `w`: `len() * ncomp() * 8` bytes.
+    fn write_bytes(&self, w: &mut dyn Write) -> io::Result<()> {
+        let le = |x: f64| x.to_le_bytes();
         match self {
-            FieldData::Scalar(v) => v.iter().for_each(|&x| push(x)),
-            FieldData::Vector2(v) => v.iter().for_each(|x| {
-                push(x[0]);
-                push(x[1]);
-                push(0.0);
-            }),
-            FieldData::Vector3(v) => v.iter().for_each(|x| x.iter().for_each(|&c| push(c))),
-            FieldData::SymTensor2(v) => v.iter().for_each(|t| {
-                for c in [t[0], t[2], 0.0, t[2], t[1], 0.0, 0.0, 0.0, 0.0] {
-                    push(c);
-                }
-            }),
+            FieldData::Scalar(v) => write_le(w, v.iter().copied(), le),
+            FieldData::Vector2(v) => write_le(w, v.iter().flat_map(|x| [x[0], x[1], 0.0]), le),
+            FieldData::Vector3(v) => write_le(w, v.iter().flatten().copied(), le),
+            FieldData::SymTensor2(v) => write_le(
+                w,
+                v.iter()
+                    .flat_map(|t| [t[0], t[2], 0.0, t[2], t[1], 0.0, 0.0, 0.0, 0.0]),
+                le,
+            ),
         }
-        out
     }
 }
 
@@ -140,29 +137,76 @@ fn xml_escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// Base64 of (UInt64 byte count header ++ data), the VTK uncompressed inline binary layout.
-fn encode_block(data: &[u8]) -> String {
-    let mut buf = Vec::with_capacity(8 + data.len());
-    buf.extend_from_slice(&(data.len() as u64).to_le_bytes());
-    buf.extend_from_slice(data);
-    STANDARD.encode(buf)
-}
-
+/// Writes one `<DataArray>`: base64 of (UInt64 byte count header ++ data), the VTK uncompressed
+/// inline binary layout. `data` streams the `nbytes` bytes of the array into the encoder (no copy
+/// of the whole array is made: a million-cell output writes hundreds of MB).
 fn write_array(
     w: &mut dyn Write,
     indent: &str,
     ty: &str,
     name: Option<&str>,
     ncomp: usize,
-    data: &[u8],
+    nbytes: usize,
+    data: &mut dyn FnMut(&mut dyn Write) -> io::Result<()>,
 ) -> io::Result<()> {
     write!(w, "{indent}<DataArray type=\"{ty}\"")?;
     if let Some(n) = name {
         write!(w, " Name=\"{}\"", xml_escape(n))?;
     }
     writeln!(w, " NumberOfComponents=\"{ncomp}\" format=\"binary\">")?;
-    writeln!(w, "{indent}  {}", encode_block(data))?;
+    write!(w, "{indent}  ")?;
+    {
+        let mut enc = EncoderWriter::new(&mut *w, &STANDARD);
+        enc.write_all(&(nbytes as u64).to_le_bytes())?;
+        let mut counted = Counted {
+            inner: &mut enc,
+            n: 0,
+        };
+        data(&mut counted)?;
+        if counted.n != nbytes {
+            return Err(invalid_input(format!(
+                "DataArray {name:?}: {} bytes written, {nbytes} announced",
+                counted.n
+            )));
+        }
+        enc.finish()?;
+    }
+    writeln!(w)?;
     writeln!(w, "{indent}</DataArray>")
+}
+
+/// Counts the bytes that pass through.
+struct Counted<'a> {
+    inner: &'a mut dyn Write,
+    n: usize,
+}
+
+impl Write for Counted<'_> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let k = self.inner.write(buf)?;
+        self.n += k;
+        Ok(k)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+/// Streams little-endian values through a small buffer.
+fn write_le<T, const N: usize>(
+    w: &mut dyn Write,
+    values: impl Iterator<Item = T>,
+    to_le: impl Fn(T) -> [u8; N],
+) -> io::Result<()> {
+    let mut buf = Vec::with_capacity(1 << 16);
+    for v in values {
+        buf.extend_from_slice(&to_le(v));
+        if buf.len() >= (1 << 16) - N {
+            w.write_all(&buf)?;
+            buf.clear();
+        }
+    }
+    w.write_all(&buf)
 }
 
 fn check_fields(kind: &str, fields: &[(&str, FieldData)], n: usize) -> io::Result<()> {
@@ -237,7 +281,16 @@ fn write_data_section(
     }
     writeln!(w, ">")?;
     for (name, f) in fields {
-        write_array(w, "        ", "Float64", Some(name), f.ncomp(), &f.bytes())?;
+        let nbytes = f.len() * f.ncomp() * 8;
+        write_array(
+            w,
+            "        ",
+            "Float64",
+            Some(name),
+            f.ncomp(),
+            nbytes,
+            &mut |w| f.write_bytes(w),
+        )?;
     }
     writeln!(w, "      </{tag}>")
 }
@@ -260,32 +313,43 @@ pub fn write_vtu_to(w: &mut dyn Write, piece: &VtuPiece) -> io::Result<()> {
     write_data_section(w, "CellData", &piece.cell_data)?;
 
     writeln!(w, "      <Points>")?;
-    let pts: Vec<[f64; 2]> = piece.points.to_vec();
+    let pts = FieldData::Vector2(piece.points);
     write_array(
         w,
         "        ",
         "Float64",
         Some("Points"),
         3,
-        &FieldData::Vector2(&pts).bytes(),
+        np * 24,
+        &mut |w| pts.write_bytes(w),
     )?;
     writeln!(w, "      </Points>")?;
 
     writeln!(w, "      <Cells>")?;
-    let conn: Vec<u8> = piece
-        .cells
-        .flat()
-        .iter()
-        .flat_map(|&i| (i as i64).to_le_bytes())
-        .collect();
-    write_array(w, "        ", "Int64", Some("connectivity"), 1, &conn)?;
-    let k = piece.cells.nodes_per_cell() as i64;
-    let offsets: Vec<u8> = (1..=nc as i64)
-        .flat_map(|c| (c * k).to_le_bytes())
-        .collect();
-    write_array(w, "        ", "Int64", Some("offsets"), 1, &offsets)?;
+    let k = piece.cells.nodes_per_cell();
+    let conn = piece.cells.flat();
+    write_array(
+        w,
+        "        ",
+        "Int64",
+        Some("connectivity"),
+        1,
+        conn.len() * 8,
+        &mut |w| write_le(w, conn.iter().map(|&i| i as i64), i64::to_le_bytes),
+    )?;
+    write_array(
+        w,
+        "        ",
+        "Int64",
+        Some("offsets"),
+        1,
+        nc * 8,
+        &mut |w| write_le(w, (1..=nc as i64).map(|c| c * k as i64), i64::to_le_bytes),
+    )?;
     let types = vec![piece.cells.vtk_type(); nc];
-    write_array(w, "        ", "UInt8", Some("types"), 1, &types)?;
+    write_array(w, "        ", "UInt8", Some("types"), 1, nc, &mut |w| {
+        w.write_all(&types)
+    })?;
     writeln!(w, "      </Cells>")?;
 
     writeln!(w, "    </Piece>")?;

@@ -59,8 +59,6 @@
 //! (Gabriel condition), and callers should warn when the count is non-zero and the edge carries a
 //! Dirichlet condition.
 
-use std::collections::HashMap;
-
 use super::FlowError;
 use crate::geometry::{
     centroid, circumcentre, dot, edge_outward_normal, length, midpoint, signed_area,
@@ -281,15 +279,18 @@ pub fn build_tpfa_with(
         perms.push(k);
     }
 
-    // Edge -> (cell, local edge) incidences.
-    let mut edges: HashMap<[NodeId; 2], Vec<(CellId, usize)>> = HashMap::new();
+    // Edge -> (cell, local edge) incidences, sorted by edge (then cell): each edge's incidences
+    // are a contiguous run, visited in edge order (deterministic face order and error reports).
+    // A sorted list rather than a hash map of vectors: 5x faster at a million cells.
+    let mut incidences: Vec<([NodeId; 2], CellId, usize)> = Vec::with_capacity(3 * num_cells);
     for (c, t) in mesh.triangles.iter().enumerate() {
         for e in 0..3 {
             let (a, b) = (t[e], t[(e + 1) % 3]);
             let key = if a < b { [a, b] } else { [b, a] };
-            edges.entry(key).or_default().push((c as CellId, e));
+            incidences.push((key, c as CellId, e));
         }
     }
+    incidences.sort_unstable();
 
     let side = |cell: CellId, e: usize| -> Result<(Side, [f64; 2], [f64; 2], f64), FlowError> {
         let x = mesh.cell_coords(cell);
@@ -328,16 +329,17 @@ pub fn build_tpfa_with(
     };
 
     let mut faces = Vec::new();
-    let mut one_sided: HashMap<[NodeId; 2], (CellId, usize)> = HashMap::new();
+    // Edges with one incident cell, sorted by edge.
+    let mut one_sided: Vec<([NodeId; 2], (CellId, usize))> = Vec::new();
     let mut cocircular_faces = 0;
-    // Sorted traversal: deterministic face order and error reports.
-    let mut keys: Vec<&[NodeId; 2]> = edges.keys().collect();
-    keys.sort_unstable();
-    for key in keys {
-        let inc = &edges[key];
+    let mut inc = Vec::with_capacity(2);
+    for run in incidences.chunk_by(|a, b| a.0 == b.0) {
+        let key = &run[0].0;
+        inc.clear();
+        inc.extend(run.iter().map(|&(_, c, e)| (c, e)));
         match inc.as_slice() {
             [only] => {
-                one_sided.insert(*key, *only);
+                one_sided.push((*key, *only));
             }
             [p, q] => {
                 let (p, q) = if p.0 < q.0 { (*p, *q) } else { (*q, *p) };
@@ -382,11 +384,12 @@ pub fn build_tpfa_with(
             }
         }
     }
-    faces.sort_by_key(|f| (f.cells[0], f.cells[1], f.nodes));
+    // Unique keys (one face per edge): the unstable sort is deterministic.
+    faces.sort_unstable_by_key(|f| (f.cells[0], f.cells[1], f.nodes));
 
     let mut boundary_faces = Vec::with_capacity(mesh.boundary_edges.len());
     let mut non_gabriel_boundary_faces = 0;
-    let mut seen = std::collections::HashSet::new();
+    let mut seen = vec![false; one_sided.len()];
     for be in &mesh.boundary_edges {
         let [a, b] = be.nodes;
         let key = if a < b { [a, b] } else { [b, a] };
@@ -395,12 +398,14 @@ pub fn build_tpfa_with(
             cell: be.cell,
             part: be.part,
         };
-        let Some(&(cell, e)) = one_sided.get(&key) else {
+        let Ok(at) = one_sided.binary_search_by_key(&key, |o| o.0) else {
             return Err(bad);
         };
-        if cell != be.cell || be.part as usize >= mesh.part_names.len() || !seen.insert(key) {
+        let (cell, e) = one_sided[at].1;
+        if cell != be.cell || be.part as usize >= mesh.part_names.len() || seen[at] {
             return Err(bad);
         }
+        seen[at] = true;
         let (s, m, n, a_len) = side(cell, e)?;
         let (alpha, floored) = match options.centre {
             CellCentre::Centroid => (s.alpha_centroid, false),
@@ -424,13 +429,17 @@ pub fn build_tpfa_with(
             floored,
         });
     }
-    let mut missing: Vec<_> = one_sided
+    // The first (smallest) boundary edge of the mesh that no boundary edge record names.
+    if let Some((key, (cell, _))) = one_sided
         .iter()
-        .filter(|(k, _)| !seen.contains(*k))
-        .collect();
-    missing.sort_unstable_by_key(|(k, _)| **k);
-    if let Some((key, &(cell, _))) = missing.first() {
-        return Err(FlowError::MissingBoundaryEdge { nodes: **key, cell });
+        .zip(&seen)
+        .find(|(_, &s)| !s)
+        .map(|(o, _)| o)
+    {
+        return Err(FlowError::MissingBoundaryEdge {
+            nodes: *key,
+            cell: *cell,
+        });
     }
 
     let cell_centres = match options.centre {
