@@ -826,10 +826,11 @@ fn fracture_well_rates(f: &crate::system::FlowData, fs: &Fieldset) -> BTreeMap<S
     q
 }
 
-/// Multiplier of the fixed-stress term b^2 / K_dr (PETSc option `-fp_fixed_stress_scale`, default 1).
 /// Default of `-fp_mass_balance_tol`: the global mass balance `max_i |R_i| / max_i S_i` of the
-/// flow rows that a converged step is refined to (issue 6, stress suite).
-pub const DEFAULT_BALANCE_TOL: f64 = 1e-10;
+/// flow rows that a converged step of a linear scene is refined to. Above the round-off level of
+/// the default cases (1e-10 to 5e-9), so that they never pay for it, and far below what a solve
+/// that ignores the flow rows leaves (1.5e-2 on Terzaghi with a 1e8 s step).
+pub const DEFAULT_BALANCE_TOL: f64 = 1e-8;
 
 /// Mass-balance refinement of the run: steps refined, extra solves, worst balance after it.
 #[derive(Default, Debug, Clone, Copy)]
@@ -873,6 +874,7 @@ fn option_f64(key: &str, default: f64) -> Result<f64, AppError> {
     }
 }
 
+/// Multiplier of the fixed-stress term b^2 / K_dr (PETSc option `-fp_fixed_stress_scale`, default 1).
 fn fixed_stress_scale() -> Result<f64, AppError> {
     option_f64("-fp_fixed_stress_scale", 1.0)
 }
@@ -1389,8 +1391,10 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     let mass_balance_full = Options::has("-fp_mass_balance")?;
     // Newton and Krylov iterations of failed (cut) attempts.
     let mut failed_iterations = (0usize, 0usize);
-    // Mass-balance refinement: a converged step whose flow rows balance worse than
-    // max|R_i| / max S_i <= tol gets up to `corrections` further solves from its state.
+    // Mass-balance refinement (linear scenes): a converged step whose flow rows balance worse than
+    // max|R_i| / max S_i <= tol gets up to `corrections` further solves from its state. Nonlinear
+    // scenes are left to Newton's own tolerances (a further Newton solve from a converged state
+    // stops at once).
     let balance_tol = option_f64("-fp_mass_balance_tol", DEFAULT_BALANCE_TOL)?;
     let balance_corrections = option_f64("-fp_mass_balance_corrections", 3.0)? as usize;
     // The balance at which a correction last gained less than a digit (the round-off level of the
@@ -1448,7 +1452,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         }
         let (mut newton, mut krylov, mut res) =
             (report.newton_iterations, report.krylov_iterations, res);
-        if system.flow.is_some() && balance_tol > 0.0 && balance_corrections > 0 {
+        if system.flow.is_some() && !nonlinear && balance_tol > 0.0 && balance_corrections > 0 {
             let mut g = global_balance(&system, world, gather, x, &r, &step_state.borrow())?;
             let mut k = 0;
             while g > balance_tol.max(10.0 * balance_floor) && k < balance_corrections {
@@ -1753,7 +1757,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             summary.qoi.insert(key.into(), v);
         }
     }
-    if flow_on && balance_tol > 0.0 {
+    if flow_on && !nonlinear && balance_tol > 0.0 {
         // Mass-balance refinement (`-fp_mass_balance_tol`): how often it acted, and the worst
         // global balance of the flow rows after it over the steps.
         for (key, v) in [

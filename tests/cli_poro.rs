@@ -343,21 +343,27 @@ fn fieldsplit_iterations_stay_flat_under_refinement() {
             .iter()
             .map(|v| v.as_f64().unwrap())
             .collect();
-        let newton: f64 = s["newton_per_step"]
+        let n: Vec<f64> = s["newton_per_step"]
             .as_array()
             .unwrap()
             .iter()
             .map(|v| v.as_f64().unwrap())
-            .sum();
-        let max = k.iter().cloned().fold(0.0, f64::max);
-        let mean = k.iter().sum::<f64>() / newton;
+            .collect();
+        // Per Newton iteration (linear solve): a step may hold a mass-balance correction solve
+        // (`-fp_mass_balance_tol`), which counts as a Newton iteration of its step.
+        let max = k
+            .iter()
+            .zip(&n)
+            .map(|(k, n)| k / n.max(1.0))
+            .fold(0.0, f64::max);
+        let mean = k.iter().sum::<f64>() / n.iter().sum::<f64>();
         rows.push((num(&s, &["dofs", "u"]) + num(&s, &["dofs", "p"]), max, mean));
     }
     println!("DOFs, max and mean Krylov iterations per Newton step: {rows:?}");
     for r in &rows {
         assert!(
             r.1 <= 30.0,
-            "more than 30 Krylov iterations in a step: {r:?}"
+            "more than 30 Krylov iterations per Newton iteration in a step: {r:?}"
         );
     }
     assert!(
