@@ -219,6 +219,10 @@ fn every_stress_case_balances_to_the_resolution_of_its_unknowns() {
             "{name}: max |R_i|/S_i {rel:.2e}, floor max Q_i/S_i {floor:.2e}, max |R_i|/(1e-12 S_i + Q_i) {explained:.2}, max|R|/max S {global:.2e}"
         );
         assert!(explained <= 1.0, "{name}: {explained}");
+        // Where the unknowns resolve 1e-12 everywhere (slivers), every cell meets it strictly.
+        if floor <= 1e-13 {
+            assert!(rel <= 1e-12, "{name}: {rel:e}");
+        }
     }
 }
 
