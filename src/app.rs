@@ -840,6 +840,27 @@ struct Correction {
     worst: f64,
 }
 
+/// One SNES solve from `x` in the Solve stage: its report and the true residual norm at the result
+/// (into `r`; NaN when the solve failed). Adds its wall time to `t_solve`.
+fn timed_solve(
+    snes: &mut Snes,
+    x: &mut Vector,
+    r: &mut Vector,
+    stage: Stage,
+    t_solve: &mut f64,
+) -> Result<(petsc::Result<petsc::SolveReport>, f64), AppError> {
+    stage.push()?;
+    let t0 = Instant::now();
+    let report = snes.solve(x);
+    let res = match &report {
+        Ok(_) => snes.residual_norm(x, r).unwrap_or(f64::NAN),
+        Err(_) => f64::NAN,
+    };
+    *t_solve += t0.elapsed().as_secs_f64();
+    Stage::pop()?;
+    Ok((report, res))
+}
+
 /// `max_i |R_i| / max_i S_i` over the flow rows of every rank at `x` (`r` is the residual at `x`).
 fn global_balance(
     system: &System,
@@ -1025,18 +1046,31 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         .unwrap_or_default();
     let out_dir = args.out.clone().unwrap_or_else(|| case.output.dir.clone());
 
-    // Partition.
+    // Partition and scene. METIS runs on rank 0 in a thread while every rank builds the scene
+    // (which does not depend on the partition): on 2 ranks at 1M triangles this hides about 0.5 s of
+    // the 0.8 s rank 0 spends partitioning. `partition` counts the part not hidden (waiting for
+    // METIS, the broadcast, the ownership); `setup` the scene and the rest.
     stage_setup.push()?;
-    let t0 = Instant::now();
-    let mut owner = if rank == 0 {
-        partition::metis_cells(&mesh, nranks).map_err(AppError::Run)?
-    } else {
-        vec![0u32; mesh.num_cells()]
-    };
+    let t_setup0 = Instant::now();
+    let (owner, scene) = std::thread::scope(|sc| {
+        let metis =
+            (rank == 0 && nranks > 1).then(|| sc.spawn(|| partition::metis_cells(&mesh, nranks)));
+        let scene = scene::build(&case, &mesh);
+        let t0 = Instant::now();
+        let owner = match metis {
+            Some(h) => h
+                .join()
+                .unwrap_or_else(|_| Err("the METIS partitioning thread panicked".into())),
+            None if rank == 0 => partition::metis_cells(&mesh, nranks),
+            None => Ok(vec![0u32; mesh.num_cells()]),
+        };
+        (owner.map(|o| (o, t0)), scene)
+    });
+    let (mut owner, t0) = owner.map_err(AppError::Run)?;
     world.process_at_rank(0).broadcast_into(&mut owner[..]);
     let part = Partition::from_cell_owner(&mesh, nranks, owner);
     let t_partition = t0.elapsed().as_secs_f64();
-    // Scene, DOFs, system, PETSc objects: up to the time loop.
+    let t_setup_before = t_setup0.elapsed().as_secs_f64() - t_partition;
     let t_setup0 = Instant::now();
 
     // Scene, DOFs, system.
@@ -1047,7 +1081,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         plate_forces,
         exact,
         notes,
-    } = scene::build(&case, &mesh).map_err(AppError::Input)?;
+    } = scene.map_err(AppError::Input)?;
     for n in &notes {
         rep.say(n);
     }
@@ -1350,7 +1384,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     }
     Stage::pop()?;
 
-    let t_setup = t_setup0.elapsed().as_secs_f64();
+    let t_setup = t_setup_before + t_setup0.elapsed().as_secs_f64();
 
     // Time loop.
     let mut stepper = crate::stepping::Stepper::new(&case.time, !flow_on);
@@ -1432,15 +1466,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         let backup = x.duplicate()?;
         let mut backup = backup;
         backup.copy_from(x)?;
-        stage_solve.push()?;
-        let t0 = Instant::now();
-        let report = snes.solve(x);
-        let res = match &report {
-            Ok(_) => snes.residual_norm(x, &mut r).unwrap_or(f64::NAN),
-            Err(_) => f64::NAN,
-        };
-        t_solve += t0.elapsed().as_secs_f64();
-        Stage::pop()?;
+        let (report, res) = timed_solve(snes, x, &mut r, stage_solve, &mut t_solve)?;
         let report = report?;
         let ksp_reason = snes.ksp()?.converged_reason()?;
         reasons.push(format!("SNES {} / KSP {}", report.reason, ksp_reason));
@@ -1457,15 +1483,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             let mut k = 0;
             while g > balance_tol.max(10.0 * balance_floor) && k < balance_corrections {
                 backup.copy_from(x)?;
-                stage_solve.push()?;
-                let t0 = Instant::now();
-                let rep = snes.solve(x);
-                let rn = match &rep {
-                    Ok(_) => snes.residual_norm(x, &mut r).unwrap_or(f64::NAN),
-                    Err(_) => f64::NAN,
-                };
-                t_solve += t0.elapsed().as_secs_f64();
-                Stage::pop()?;
+                let (rep, rn) = timed_solve(snes, x, &mut r, stage_solve, &mut t_solve)?;
                 k += 1;
                 let rep = rep?;
                 corrections.solves += 1;

@@ -14,19 +14,7 @@
 mod common;
 use common::*;
 
-const CONVERGED: &[&str] = &[
-    "-fp_mass_balance",
-    "-options_file",
-    "petsc-options/poro-direct.opts",
-    "-snes_type",
-    "newtonls",
-    "-snes_linesearch_type",
-    "basic",
-    "-snes_convergence_test",
-    "skip",
-    "-snes_max_it",
-    "3",
-];
+const CONVERGED: &[&str] = CONVERGED_BALANCE;
 
 fn balance(s: &serde_json::Value) -> [f64; 5] {
     [

@@ -187,26 +187,13 @@ fn every_flow_stress_case_closes_the_mass_balance_to_1e_10() {
 /// wherever double precision resolves it.
 #[test]
 fn every_stress_case_balances_to_the_resolution_of_its_unknowns() {
-    let converged = [
-        "-fp_mass_balance",
-        "-options_file",
-        "petsc-options/poro-direct.opts",
-        "-snes_type",
-        "newtonls",
-        "-snes_linesearch_type",
-        "basic",
-        "-snes_convergence_test",
-        "skip",
-        "-snes_max_it",
-        "3",
-    ];
     for c in stress_cases() {
         let name = c.file_stem().unwrap().to_string_lossy().into_owned();
         let s = run_ok(
             1,
             &c,
             &out_dir(&format!("stress_resolved_{name}")),
-            &converged,
+            CONVERGED_BALANCE,
         );
         let [rel, floor, explained, global] = [
             "mass_balance_max_rel",

@@ -137,3 +137,20 @@ pub fn log_view_counts(stdout: &str, events: &[&str]) -> Vec<usize> {
         })
         .collect()
 }
+
+/// Options that converge a step to the resolution of its unknowns, for the mass-balance tests:
+/// MUMPS LU plus two Newton corrections with the true residual, and the round-off floor of the
+/// balance (`-fp_mass_balance`). One LU solve alone leaves the coupled rows above it.
+pub const CONVERGED_BALANCE: &[&str] = &[
+    "-fp_mass_balance",
+    "-options_file",
+    "petsc-options/poro-direct.opts",
+    "-snes_type",
+    "newtonls",
+    "-snes_linesearch_type",
+    "basic",
+    "-snes_convergence_test",
+    "skip",
+    "-snes_max_it",
+    "3",
+];
