@@ -337,19 +337,13 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
         "cells",
         "DOFs",
         "Krylov/Newton (max)",
-        "mesh",
-        "partition",
-        "assembly",
-        "PC set-up",
-        "solve",
-        "output",
-        "total (s)",
-        "CPU per rank",
-        "peak RSS (MB)",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
+    // The phases in the order of the row below (WALL_TIME_KEYS without "total", then the total).
+    cols.extend(WALL_TIME_KEYS[1..].iter().map(|k| phase_title(k)));
+    cols.extend(["total (s)", "CPU per rank", "peak RSS (MB)"].map(String::from));
     cols.extend(errs.iter().map(|e| format!("`{e}`")));
     let _ = writeln!(m, "| {} |", cols.join(" | "));
     let _ = writeln!(m, "|{}", "---|".repeat(cols.len()));
@@ -686,5 +680,14 @@ mod tests {
         let d = utc_now();
         assert_eq!(d.len(), "2026-12-12 13:30 UTC".len(), "{d}");
         assert!(d.starts_with("20") && d.ends_with(" UTC"), "{d}");
+    }
+}
+
+/// Column title of a `wall_time_s` phase.
+fn phase_title(key: &str) -> String {
+    match key {
+        "preconditioner_setup" => "PC set-up".into(),
+        "setup" => "set-up".into(),
+        k => k.to_string(),
     }
 }
