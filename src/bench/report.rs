@@ -637,6 +637,15 @@ pub fn write_performance(path: &Path, runs: &[LadderRun], cmd: &str) -> std::io:
     write_atomic(path, m.as_bytes())
 }
 
+/// Column title of a `wall_time_s` phase.
+fn phase_title(key: &str) -> String {
+    match key {
+        "preconditioner_setup" => "PC set-up".into(),
+        "setup" => "set-up".into(),
+        k => k.to_string(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -680,14 +689,5 @@ mod tests {
         let d = utc_now();
         assert_eq!(d.len(), "2026-12-12 13:30 UTC".len(), "{d}");
         assert!(d.starts_with("20") && d.ends_with(" UTC"), "{d}");
-    }
-}
-
-/// Column title of a `wall_time_s` phase.
-fn phase_title(key: &str) -> String {
-    match key {
-        "preconditioner_setup" => "PC set-up".into(),
-        "setup" => "set-up".into(),
-        k => k.to_string(),
     }
 }
