@@ -16,6 +16,7 @@ fn main() {
     println!("cargo:rerun-if-changed=src/petsc/c/wrapper.h");
     println!("cargo:rerun-if-changed=src/petsc/c/shim.h");
     println!("cargo:rerun-if-changed=src/petsc/c/shim.c");
+    println!("cargo:rerun-if-changed=src/petsc/c/frame_pc.c");
     println!("cargo:rerun-if-env-changed=PETSC_DIR");
     println!("cargo:rerun-if-env-changed=PETSC_ARCH");
 
@@ -105,7 +106,10 @@ fn main() {
 
     // C shim.
     let mut build = cc::Build::new();
-    build.file("src/petsc/c/shim.c").warnings(true);
+    build
+        .file("src/petsc/c/shim.c")
+        .file("src/petsc/c/frame_pc.c")
+        .warnings(true);
     for i in &includes {
         build.include(i);
     }

@@ -1140,6 +1140,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             rep.say("note: the scene is nonlinear (contact or cubic law): `-snes_type ksponly` from the options is replaced by `newtonls` (Newton), since one linear solve would not converge a step");
         }
     }
+    solver::frame::configure(mech_on && flow_on && system.fmech.is_some())
+        .map_err(AppError::Input)?;
     solver::apply_recipe(recipe).map_err(AppError::Run)?;
     let (lo, hi) = dofs.range(rank);
     let nlocal = hi - lo;
@@ -1287,6 +1289,11 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         let sp = Mat::new_square(world, "fs_", dn.len(), 1, &dn, &on)?;
         schur_pre = Some(sp.share()?);
         callbacks.schur_pre = Some((sp, coef));
+    }
+    if let Some(fm) = &system.fmech {
+        // The rotation of PC type fpframe (solver/frame.rs), in the numbering of the u DOFs.
+        let d = dirichlet.as_deref();
+        solver::frame::install(world, mesh, fm, &dofs, &part, rank, d).map_err(AppError::Run)?;
     }
     let mut snes = Snes::new(world, "", Box::new(callbacks), &r, &jac)?;
     snes.set_from_options()?;

@@ -46,6 +46,7 @@ impl Petsc {
             }
             call!(fp_push_return_error_handler())?;
         }
+        super::frame::register()?;
         // SAFETY: pure queries of compile-time constants of the linked library.
         let (real, isize) = unsafe { (sys::fp_scalar_is_real_double(), sys::fp_int_size()) };
         if real != 1 || isize != 4 {
@@ -66,6 +67,7 @@ impl Petsc {
 
 impl Drop for Petsc {
     fn drop(&mut self) {
+        super::frame::clear_frame_rotation();
         // SAFETY: all PETSc objects were dropped before this guard (documented contract); MPI is still up
         // because rsmpi's universe outlives this guard.
         unsafe {

@@ -8,6 +8,7 @@
 
 pub mod sys;
 
+mod frame;
 mod init;
 mod ksp;
 mod log;
@@ -16,6 +17,7 @@ mod options;
 mod snes;
 mod vec;
 
+pub use frame::set_frame_rotation;
 pub use init::Petsc;
 pub use ksp::compose_near_null_space;
 pub use ksp::{Ksp, Pc};

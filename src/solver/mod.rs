@@ -1,6 +1,8 @@
 //! PETSc side of the solve: distributed matrix and vectors, ghost gathering, SNES callbacks that call
 //! the PETSc-free residual/Jacobian of [`crate::system`], the solver recipes and the field splits.
 
+pub mod frame;
+
 use crate::petsc::{self, CallbackError, IndexSet, Mat, Options, Scatter, SnesCallbacks, Vector};
 use crate::system::{MatSink, StepInfo, System, VecSink};
 use std::cell::RefCell;

@@ -19,4 +19,7 @@ PetscViewer fp_viewer_stdout_world(void);
 /* Compile-time facts, checked from Rust. */
 int fp_scalar_is_real_double(void);
 int fp_int_size(void);
+/* PC type "fpframe" (frame_pc.c): registration, and the rotation it uses (NULL releases it). */
+PetscErrorCode fp_frame_register(void);
+PetscErrorCode fp_frame_set_rotation(Mat R);
 #endif
