@@ -5,15 +5,6 @@
 mod common;
 use common::*;
 
-fn krylov_per_step(s: &serde_json::Value) -> Vec<f64> {
-    s["krylov_per_step"]
-        .as_array()
-        .expect("krylov_per_step")
-        .iter()
-        .map(|v| v.as_f64().expect("a number"))
-        .collect()
-}
-
 /// Krylov iterations per step of the four-fractures scene, h = 0.3, t = 0, 100 s, 250 s.
 fn four_fractures(ranks: usize, name: &str, extra: &[&str]) -> Vec<f64> {
     let case = repo().join("cases/four-fractures-conductive.toml");

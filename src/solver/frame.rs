@@ -8,8 +8,9 @@
 //! Measured (docs/performance.md): alone it needs more FGMRES iterations than plain BoomerAMG on
 //! `A_uu` (the rotated copies' unknowns no longer match the x/y labels of their neighbours, which
 //! unknown-based AMG interpolates from), so it is used in a symmetric multiplicative composite with
-//! plain BoomerAMG (recipe `poro-fieldsplit-frame.opts`). That needs fewer iterations but more wall
-//! time than the default, so it is off by default: `-fp_fracture_frame_pc 1` applies the recipe.
+//! plain BoomerAMG (recipe `poro-fieldsplit-frame.opts`). That needs fewer iterations than the
+//! default but no fewer than three plain V-cycles at 103k triangles, and more wall time, so it is
+//! off by default: `-fp_fracture_frame_pc 1` applies the recipe.
 //! The rotation itself is built in every scene with split-node fractures (it is cheap), so
 //! `-fieldsplit_u_pc_type fpframe` (or `-pc_type fpframe` in mechanics-only scenes) works directly;
 //! the inner PC then reads the options prefix `<prefix>rot_`.
@@ -75,48 +76,26 @@ pub fn copy_angles(
     let n = mesh.num_nodes();
     let mut source = vec![f64::NAN; n];
     let mut hops = vec![usize::MAX; n];
-    let mut queue = std::collections::VecDeque::new();
     for (face, g) in fm.faces.iter().zip(&fm.geometry) {
         for &v in face.iter().flatten() {
             let v = v as usize;
             if hops[v] == usize::MAX {
                 hops[v] = 0;
                 source[v] = frame_angle(g.normal);
-                queue.push_back(v);
             }
         }
     }
-    if band > 0 {
-        // Node adjacency through the triangles (the copies of a split node are not adjacent).
-        let mut start = vec![0usize; n + 1];
+    // Breadth-first levels through the triangles (the copies of a split node are not adjacent),
+    // one sweep per level: a node takes the angle of the first level-(l-1) node it meets.
+    for level in 1..band {
         for t in &mesh.triangles {
-            for &v in t {
-                start[v as usize + 1] += 2;
-            }
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut adj = vec![0u32; start[n]];
-        for t in &mesh.triangles {
-            for k in 0..3 {
-                let v = t[k] as usize;
-                adj[fill[v]] = t[(k + 1) % 3];
-                adj[fill[v] + 1] = t[(k + 2) % 3];
-                fill[v] += 2;
-            }
-        }
-        while let Some(v) = queue.pop_front() {
-            if hops[v] + 1 >= band {
+            let Some(&from) = t.iter().find(|&&v| hops[v as usize] == level - 1) else {
                 continue;
-            }
-            for &w in &adj[start[v]..start[v + 1]] {
-                let w = w as usize;
-                if hops[w] == usize::MAX {
-                    hops[w] = hops[v] + 1;
-                    source[w] = source[v];
-                    queue.push_back(w);
+            };
+            for &v in t {
+                if hops[v as usize] == usize::MAX {
+                    hops[v as usize] = level;
+                    source[v as usize] = source[from as usize];
                 }
             }
         }

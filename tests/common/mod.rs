@@ -137,3 +137,13 @@ pub fn log_view_counts(stdout: &str, events: &[&str]) -> Vec<usize> {
         })
         .collect()
 }
+
+/// `krylov_per_step` of a summary.json.
+pub fn krylov_per_step(s: &serde_json::Value) -> Vec<f64> {
+    s["krylov_per_step"]
+        .as_array()
+        .expect("krylov_per_step")
+        .iter()
+        .map(|v| v.as_f64().expect("a number"))
+        .collect()
+}

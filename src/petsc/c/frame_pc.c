@@ -134,27 +134,22 @@ static PetscErrorCode PCSetUp_FpFrame(PC pc)
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode PCApply_FpFrame(PC pc, Vec x, Vec y)
+/* y = R P(R^T x), or with P^T for the transpose (R is orthogonal: the same R on both sides). */
+static PetscErrorCode FpFrameApply(PC pc, Vec x, Vec y, PetscBool transpose)
 {
   PC_FpFrame *fr = (PC_FpFrame *)pc->data;
 
   PetscFunctionBegin;
   PetscCall(MatMultTranspose(fr->R, x, fr->xr));
-  PetscCall(PCApply(fr->inner, fr->xr, fr->yr));
+  if (transpose) PetscCall(PCApplyTranspose(fr->inner, fr->xr, fr->yr));
+  else PetscCall(PCApply(fr->inner, fr->xr, fr->yr));
   PetscCall(MatMult(fr->R, fr->yr, y));
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode PCApplyTranspose_FpFrame(PC pc, Vec x, Vec y)
-{
-  PC_FpFrame *fr = (PC_FpFrame *)pc->data;
+static PetscErrorCode PCApply_FpFrame(PC pc, Vec x, Vec y) { return FpFrameApply(pc, x, y, PETSC_FALSE); }
 
-  PetscFunctionBegin;
-  PetscCall(MatMultTranspose(fr->R, x, fr->xr));
-  PetscCall(PCApplyTranspose(fr->inner, fr->xr, fr->yr));
-  PetscCall(MatMult(fr->R, fr->yr, y));
-  PetscFunctionReturn(0);
-}
+static PetscErrorCode PCApplyTranspose_FpFrame(PC pc, Vec x, Vec y) { return FpFrameApply(pc, x, y, PETSC_TRUE); }
 
 static PetscErrorCode PCView_FpFrame(PC pc, PetscViewer viewer)
 {
