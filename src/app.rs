@@ -1140,7 +1140,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             rep.say("note: the scene is nonlinear (contact or cubic law): `-snes_type ksponly` from the options is replaced by `newtonls` (Newton), since one linear solve would not converge a step");
         }
     }
-    solver::frame::configure(mech_on && flow_on && system.fmech.is_some())
+    let frame_band = solver::frame::configure(mech_on && flow_on && system.fmech.is_some())
         .map_err(AppError::Input)?;
     solver::apply_recipe(recipe).map_err(AppError::Run)?;
     let (lo, hi) = dofs.range(rank);
@@ -1293,7 +1293,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     if let Some(fm) = &system.fmech {
         // The rotation of PC type fpframe (solver/frame.rs), in the numbering of the u DOFs.
         let d = dirichlet.as_deref();
-        solver::frame::install(world, mesh, fm, &dofs, &part, rank, d).map_err(AppError::Run)?;
+        solver::frame::install(world, mesh, fm, &dofs, &part, frame_band, d)
+            .map_err(AppError::Run)?;
     }
     let mut snes = Snes::new(world, "", Box::new(callbacks), &r, &jac)?;
     snes.set_from_options()?;

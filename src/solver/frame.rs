@@ -28,9 +28,10 @@ pub const RECIPE: &str = include_str!("../../petsc-options/poro-fieldsplit-frame
 
 /// Reads `-fp_fracture_frame_pc` (default 0) and, when it is 1 and the scene is coupled with
 /// split-node fractures (`coupled_fractured`), applies [`RECIPE`] as defaults. Call before the
-/// scene's recipe is applied (whose `-fieldsplit_u_pc_type` is a default too). Returns whether the
-/// recipe was applied.
-pub fn configure(coupled_fractured: bool) -> Result<bool, String> {
+/// scene's recipe is applied (whose `-fieldsplit_u_pc_type` is a default too). Returns the band
+/// of the rotation (`-fp_fracture_frame_band`, for [`install`]); errors are bad option values.
+pub fn configure(coupled_fractured: bool) -> Result<usize, String> {
+    let band = band_option()?;
     let on = match Options::get_string(KEY).map_err(|e| e.to_string())? {
         None => false,
         Some(v) => match v.trim() {
@@ -43,11 +44,10 @@ pub fn configure(coupled_fractured: bool) -> Result<bool, String> {
             }
         },
     };
-    if !(coupled_fractured && on) {
-        return Ok(false);
+    if coupled_fractured && on {
+        Options::apply_defaults_text(RECIPE).map_err(|e| e.to_string())?;
     }
-    Options::apply_defaults_text(RECIPE).map_err(|e| e.to_string())?;
-    Ok(true)
+    Ok(band)
 }
 
 /// The canonical frame angle of a fracture with unit normal `n`: the angle in (-45, 45] degrees
@@ -147,11 +147,12 @@ pub fn install(
     fm: &FractureMechanics,
     dofs: &DofMap,
     part: &Partition,
-    rank: usize,
+    band: usize,
     dirichlet: Option<&[Option<f64>]>,
 ) -> Result<usize, String> {
     use mpi::collective::{CommunicatorCollectives, SystemOperation};
-    let band = band_option()?;
+    use mpi::topology::Communicator;
+    let rank = world.rank() as usize;
     let pe = |e: petsc::PetscError| e.to_string();
     let (u_first, u_count) = dofs.u_range(rank);
     let offset: usize = (0..rank).map(|r| dofs.u_range(r).1).sum();
