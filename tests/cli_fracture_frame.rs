@@ -15,6 +15,10 @@ fn four_fractures(ranks: usize, name: &str, extra: &[&str]) -> Vec<f64> {
         "time.end=250",
         "--set",
         "time.output_times=[250.0]",
+        // One linear solve per step: this scene's balance sits at its round-off level (5.6e-5),
+        // above the refinement's 1e-8, which would add one correction solve to a step.
+        "-fp_mass_balance_tol",
+        "0",
     ];
     args.extend_from_slice(extra);
     krylov_per_step(&run_ok(ranks, &case, &out_dir(name), &args))
