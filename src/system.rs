@@ -741,11 +741,9 @@ impl<'a> System<'a> {
                     let bv = self.biot_vector(c);
                     let pc = [self.dofs.p(c)];
                     // dR_u/dp = -b area gradN (-L^T); dR_p/du = b area gradN (L).
-                    let col: Vec<f64> = bv.iter().map(|v| -b * v).collect();
-                    sink.add(&rows, &pc, &col);
+                    sink.add(&rows, &pc, &bv.map(|v| -b * v));
                     let sc = self.flow.as_ref().map(|f| f.row_scale).unwrap_or(1.0);
-                    let row: Vec<f64> = bv.iter().map(|v| sc * b * v).collect();
-                    sink.add(&pc, &rows, &row);
+                    sink.add(&pc, &rows, &bv.map(|v| sc * b * v));
                 }
             }
         }
@@ -770,23 +768,23 @@ impl<'a> System<'a> {
                 let idx = [self.dofs.p(i), self.dofs.p(j)];
                 sink.add(&idx, &idx, &[tt, -tt, -tt, tt]);
             }
-            if dt > 0.0 {
-                for &k in &self.boundary_faces {
-                    if f.bc_pressure[k as usize].is_some() {
-                        let bf = &f.tpfa.boundary_faces[k as usize];
-                        let g = self.dofs.p(bf.cell);
-                        sink.add(
-                            &[g],
-                            &[g],
-                            &[sc * dt * f.mobility * bf.half_transmissibility],
-                        );
-                    }
+            // Also at dt = 0 (zeros then): the sequence of sink calls must not depend on the step,
+            // so that a recorded COO pattern stays valid (`solver::coo`).
+            for &k in &self.boundary_faces {
+                if f.bc_pressure[k as usize].is_some() {
+                    let bf = &f.tpfa.boundary_faces[k as usize];
+                    let g = self.dofs.p(bf.cell);
+                    sink.add(
+                        &[g],
+                        &[g],
+                        &[sc * dt * f.mobility * bf.half_transmissibility],
+                    );
                 }
-                for w in &f.wells {
-                    if let WellKind::Pressure { index, .. } = w.kind {
-                        let g = self.dofs.p(w.cell);
-                        sink.add(&[g], &[g], &[sc * dt * f.mobility * index]);
-                    }
+            }
+            for w in &f.wells {
+                if let WellKind::Pressure { index, .. } = w.kind {
+                    let g = self.dofs.p(w.cell);
+                    sink.add(&[g], &[g], &[sc * dt * f.mobility * index]);
                 }
             }
         }
@@ -1169,8 +1167,14 @@ impl System<'_> {
         };
         for &k in &self.fracture_cells {
             let undrained_fixed = step.dt == 0.0 && fr.storage[k as usize] == 0.0;
-            if cp.volume_change[k as usize] && !undrained_fixed {
-                let (cols, vals) = grad_cols(k, sc * fm.geometry[k as usize].length);
+            if cp.volume_change[k as usize] {
+                // Zeros when the undrained step keeps pf = pf^n: a pattern independent of the step.
+                let l = if undrained_fixed {
+                    0.0
+                } else {
+                    fm.geometry[k as usize].length
+                };
+                let (cols, vals) = grad_cols(k, sc * l);
                 sink.add(&[self.dofs.pf(k)], &cols, &vals);
             }
         }

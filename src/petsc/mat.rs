@@ -96,6 +96,43 @@ impl Mat {
         }
     }
 
+    /// The matrix type name (e.g. `seqaij`, `mpiaij`, `mpibaij`).
+    pub fn type_name(&self) -> Result<String> {
+        let mut t: sys::MatType = std::ptr::null();
+        // SAFETY: valid Mat; PETSc returns a pointer to its own NUL-terminated type name (or NULL).
+        unsafe {
+            call!(MatGetType(self.raw, &mut t))?;
+            if t.is_null() {
+                return Ok(String::new());
+            }
+            Ok(std::ffi::CStr::from_ptr(t).to_string_lossy().into_owned())
+        }
+    }
+
+    /// Replaces the preallocation by the coordinate list `(rows[k], cols[k])` (global indices,
+    /// repeats allowed, entries on other ranks allowed); PETSc may overwrite both arrays.
+    /// Collective. The values then come in that order through [`Mat::set_values_coo`].
+    pub fn set_preallocation_coo(&mut self, rows: &mut [Int], cols: &mut [Int]) -> Result<()> {
+        assert_eq!(rows.len(), cols.len());
+        // SAFETY: both arrays hold rows.len() writable indices; PETSc copies what it keeps.
+        unsafe {
+            call!(MatSetPreallocationCOO(
+                self.raw,
+                rows.len() as sys::PetscCount,
+                rows.as_mut_ptr(),
+                cols.as_mut_ptr()
+            ))
+        }
+    }
+
+    /// Sets every value of the coordinate list of [`Mat::set_preallocation_coo`] at once (repeats
+    /// summed; replacing the old values) and assembles. Collective. `vals.len()` must be the
+    /// length of that list (the caller checks).
+    pub fn set_values_coo(&mut self, vals: &[f64]) -> Result<()> {
+        // SAFETY: vals holds one value per COO entry (the caller's contract); PETSc only reads it.
+        unsafe { call!(MatSetValuesCOO(self.raw, vals.as_ptr(), sys::INSERT_VALUES)) }
+    }
+
     pub fn assemble(&mut self) -> Result<()> {
         // SAFETY: valid Mat.
         unsafe {

@@ -7,6 +7,8 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use std::time::Instant;
 
+pub mod coo;
+
 /// Built-in solver recipes (the files in `petsc-options/`, embedded so the binary works from any
 /// directory). They are applied as defaults: command-line options and `-options_file` win.
 pub const RECIPES: &[(&str, &str)] = &[
@@ -258,6 +260,12 @@ pub struct Callbacks<'a> {
     /// Fixed-stress Schur-complement preconditioning matrix of the "p" split and the coefficient
     /// b^2 / K_dr (1/Pa) of its extra diagonal, rebuilt with the Jacobian.
     pub schur_pre: Option<(Mat, f64)>,
+    /// How the Jacobian is assembled: `None` until the first assembly, then `Some(None)` for
+    /// `MatSetValues` (`-fp_assembly_setvalues`, or a matrix type without native COO assembly) or
+    /// `Some(Some(state))` for COO assembly ([`coo`]).
+    assembly: Option<Option<coo::CooAssembly>>,
+    /// Fixed-stress extra diagonal: "p"-split rows of the owned cells and their values.
+    fs_diagonal: (Vec<i32>, Vec<f64>),
 }
 
 /// Adds the pressure-pressure entries of a Jacobian into a matrix numbered like the "p" split.
@@ -306,7 +314,69 @@ impl<'a> Callbacks<'a> {
             event_residual: petsc::Event::register("FpResidual")?,
             event_jacobian: petsc::Event::register("FpJacobian")?,
             schur_pre: None,
+            assembly: None,
+            fs_diagonal: (Vec::new(), Vec::new()),
         })
+    }
+}
+
+impl Callbacks<'_> {
+    /// COO assembly when both matrices are of a type with native COO support and the user did not
+    /// ask for `-fp_assembly_setvalues`; also fills the fixed-stress extra diagonal.
+    fn choose_assembly(&mut self, jac: &Mat) -> petsc::Result<Option<coo::CooAssembly>> {
+        if let (Some((_, coef)), Some(f)) = (&self.schur_pre, &self.system.flow) {
+            self.fs_diagonal = self
+                .system
+                .cells
+                .iter()
+                .map(|&c| {
+                    let v = f.row_scale * *coef * f.tpfa.cell_volumes[c as usize];
+                    (self.system.dofs.p_split(c), v)
+                })
+                .unzip();
+        }
+        let mut supported = coo::coo_supported(&jac.type_name()?);
+        if let Some((sp, _)) = &self.schur_pre {
+            supported &= coo::coo_supported(&sp.type_name()?);
+        }
+        if !supported || Options::has("-fp_assembly_setvalues")? {
+            return Ok(None);
+        }
+        Ok(Some(coo::CooAssembly::new(Options::has(
+            "-fp_assembly_coo_rebuild",
+        )?)))
+    }
+
+    /// The `MatSetValues` assembly: Jacobian and unit Dirichlet diagonals, then the fixed-stress
+    /// matrix in a second pass.
+    fn assemble_set_values(
+        &mut self,
+        xl: &[f64],
+        info: StepInfo,
+        jac: &mut Mat,
+    ) -> petsc::Result<()> {
+        jac.zero_entries()?;
+        self.system.jacobian(xl, info, jac);
+        for &(g, _) in &self.step.borrow().dirichlet {
+            jac.add_values(&[g], &[g], &[1.0])?;
+        }
+        jac.assemble()?;
+        if let Some((sp, _)) = &mut self.schur_pre {
+            sp.zero_entries()?;
+            self.system.jacobian(
+                xl,
+                info,
+                &mut PSplitSink {
+                    mat: sp,
+                    dofs: self.system.dofs,
+                },
+            );
+            for (&i, &v) in self.fs_diagonal.0.iter().zip(&self.fs_diagonal.1) {
+                sp.add_values(&[i], &[i], &[v])?;
+            }
+            sp.assemble()?;
+        }
+        Ok(())
     }
 }
 
@@ -368,30 +438,28 @@ impl SnesCallbacks for Callbacks<'_> {
         let t0 = Instant::now();
         self.event_jacobian.begin().map_err(fatal)?;
         let xl = self.gather.values(x).map_err(fatal)?;
-        jac.zero_entries().map_err(fatal)?;
-        self.system.jacobian(&xl, StepInfo { dt, time }, jac);
-        for &(g, _) in &self.step.borrow().dirichlet {
-            jac.add_values(&[g], &[g], &[1.0]).map_err(fatal)?;
+        if self.assembly.is_none() {
+            self.assembly = Some(self.choose_assembly(jac).map_err(fatal)?);
         }
-        jac.assemble().map_err(fatal)?;
-        if let Some((sp, coef)) = &mut self.schur_pre {
-            sp.zero_entries().map_err(fatal)?;
-            self.system.jacobian(
+        if let Some(Some(coo)) = &mut self.assembly {
+            let dirichlet: Vec<i32> = self.step.borrow().dirichlet.iter().map(|d| d.0).collect();
+            let fs = self
+                .schur_pre
+                .as_mut()
+                .map(|(sp, _)| (sp, &self.fs_diagonal.0[..], &self.fs_diagonal.1[..]));
+            coo.assemble(
+                self.system,
                 &xl,
                 StepInfo { dt, time },
-                &mut PSplitSink {
-                    mat: sp,
-                    dofs: self.system.dofs,
-                },
-            );
-            if let Some(f) = &self.system.flow {
-                for &c in &self.system.cells {
-                    let i = self.system.dofs.p_split(c);
-                    let v = f.row_scale * *coef * f.tpfa.cell_volumes[c as usize];
-                    sp.add_values(&[i], &[i], &[v]).map_err(fatal)?;
-                }
-            }
-            sp.assemble().map_err(fatal)?;
+                &dirichlet,
+                jac,
+                fs,
+                &mpi::topology::SimpleCommunicator::world(),
+            )
+            .map_err(fatal)?;
+        } else {
+            self.assemble_set_values(&xl, StepInfo { dt, time }, jac)
+                .map_err(fatal)?;
         }
         self.event_jacobian.end().map_err(fatal)?;
         self.assembled_dt = Some(dt);
