@@ -1,7 +1,8 @@
 //! Jacobian assembly through PETSc's COO interface (`solver::coo`, issue 6) against the
 //! `MatSetValues` path (`-fp_assembly_setvalues`): same iterations and results, on 1 and 2 ranks;
 //! the pattern is recorded once per run unless it changes (forced here by
-//! `-fp_assembly_coo_rebuild`, the fallback path); matrix types without native COO assembly
+//! `-fp_assembly_coo_rebuild`, the fallback path); by default nonlinear scenes use COO from the
+//! first assembly and linear ones from the fourth; matrix types without native COO assembly
 //! (`-mat_type baij`) take the `MatSetValues` path.
 
 mod common;
@@ -46,12 +47,27 @@ fn per_step(s: &serde_json::Value, key: &str) -> Vec<f64> {
         .collect()
 }
 
-/// Same Newton and Krylov iterations per step, and every error and quantity of interest (except
-/// the final residual norm, a round-off quantity) within `rel` of each other.
-fn assert_same_run(a: &serde_json::Value, b: &serde_json::Value, rel: f64, what: &str) {
-    for key in ["newton_per_step", "krylov_per_step"] {
-        assert_eq!(per_step(a, key), per_step(b, key), "{what}: {key}");
-    }
+/// Same Newton iterations per step, Krylov iterations per step within `krylov` of each other, and
+/// every error and quantity of interest (except the final residual norm, a round-off quantity)
+/// within `rel` of each other.
+fn assert_same_run(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    rel: f64,
+    krylov: f64,
+    what: &str,
+) {
+    let key = "newton_per_step";
+    assert_eq!(per_step(a, key), per_step(b, key), "{what}: {key}");
+    let (ka, kb) = (
+        per_step(a, "krylov_per_step"),
+        per_step(b, "krylov_per_step"),
+    );
+    assert_eq!(ka.len(), kb.len(), "{what}: steps");
+    assert!(
+        ka.iter().zip(&kb).all(|(x, y)| (x - y).abs() <= krylov),
+        "{what}: Krylov per step {ka:?} against {kb:?}"
+    );
     let mut compared = 0;
     for group in ["errors", "qoi"] {
         let Some(m) = a[group].as_object() else {
@@ -78,23 +94,32 @@ fn assert_same_run(a: &serde_json::Value, b: &serde_json::Value, rel: f64, what:
 const FOUR_FRACTURES: [&str; 3] = ["mesh.size=0.3", "time.end=250", "time.output_times=[250.0]"];
 
 /// The coupled scene with split-node fractures and the fixed-stress matrix, a nonlinear one
-/// (cubic law: a Jacobian per Newton iteration) and a mechanics-only one (block size 2), on 1 and
-/// 2 ranks: COO assembly reproduces the `MatSetValues` runs, recording its pattern once (two
-/// preallocations with the fixed-stress matrix, one without).
+/// (cubic law: a Jacobian per Newton iteration, COO by default) and a mechanics-only one (block
+/// size 2), on 1 and 2 ranks: COO assembly (`-fp_assembly_coo` where the default would not use
+/// it) reproduces the `MatSetValues` runs, recording its pattern once (two preallocations with
+/// the fixed-stress matrix, one without).
 #[test]
 fn coo_assembly_reproduces_the_set_values_runs() {
-    let cases: [(&str, &str, &[&str], usize); 3] = [
+    let force: &[&str] = &["-fp_assembly_coo"];
+    let cases: [(&str, &str, &[&str], &[&str], usize); 3] = [
         (
             "cases/four-fractures-conductive.toml",
             "ff",
             &FOUR_FRACTURES,
+            force,
             2,
         ),
-        ("cases/cubic-law-injection.toml", "cubic", &[], 2),
-        ("cases/elastic-mms.toml", "emms", &["mesh.size=0.05"], 1),
+        ("cases/cubic-law-injection.toml", "cubic", &[], &[], 2),
+        (
+            "cases/elastic-mms.toml",
+            "emms",
+            &["mesh.size=0.05"],
+            force,
+            1,
+        ),
     ];
     for ranks in [1, 2] {
-        for (case, tag, sets, preallocs) in cases {
+        for (case, tag, sets, coo_options, preallocs) in cases {
             let (sv, csv) = run_case(
                 ranks,
                 case,
@@ -102,13 +127,27 @@ fn coo_assembly_reproduces_the_set_values_runs() {
                 sets,
                 &["-fp_assembly_setvalues"],
             );
-            let (coo, ccoo) = run_case(ranks, case, &format!("coo_{tag}_{ranks}"), sets, &[]);
-            println!("{case} on {ranks} rank(s): FpJacobian, MatSetPreallCOO = {csv:?} (MatSetValues), {ccoo:?} (COO)");
+            let name = format!("coo_{tag}_{ranks}");
+            let (coo, ccoo) = run_case(ranks, case, &name, sets, coo_options);
+            println!(
+                "{case} on {ranks} rank(s): FpJacobian, MatSetPreallCOO = {csv:?} (MatSetValues), \
+                 {ccoo:?} (COO)"
+            );
             assert_eq!(csv[1], 0, "{case}: no COO with -fp_assembly_setvalues");
             assert_eq!(ccoo[0], csv[0], "{case}: same number of assemblies");
             assert_eq!(ccoo[1], preallocs, "{case}: pattern recorded once");
-            let rel = if ranks == 1 { 0.0 } else { 1e-9 };
-            assert_same_run(&sv, &coo, rel, &format!("{case} on {ranks} rank(s)"));
+            // 1 rank: the same sums in the same order, bitwise the same run. 2 ranks: the
+            // contributions to rows of the other rank are summed before they are sent (one
+            // message per entry with MatSetValues), a round-off difference that can move a
+            // Krylov count by one.
+            let (rel, krylov) = if ranks == 1 { (0.0, 0.0) } else { (1e-9, 1.0) };
+            assert_same_run(
+                &sv,
+                &coo,
+                rel,
+                krylov,
+                &format!("{case} on {ranks} rank(s)"),
+            );
         }
     }
 }
@@ -117,44 +156,81 @@ fn coo_assembly_reproduces_the_set_values_runs() {
 #[test]
 fn re_recorded_patterns_give_the_same_run() {
     for ranks in [1, 2] {
+        let case = "cases/four-fractures-conductive.toml";
         let (once, c1) = run_case(
             ranks,
-            "cases/cubic-law-injection.toml",
+            case,
             &format!("coo_once_{ranks}"),
-            &[],
-            &[],
+            &FOUR_FRACTURES,
+            &["-fp_assembly_coo"],
         );
         let (every, c2) = run_case(
             ranks,
-            "cases/cubic-law-injection.toml",
+            case,
             &format!("coo_every_{ranks}"),
-            &[],
-            &["-fp_assembly_coo_rebuild"],
+            &FOUR_FRACTURES,
+            &["-fp_assembly_coo", "-fp_assembly_coo_rebuild"],
         );
         println!("{ranks} rank(s): FpJacobian, MatSetPreallCOO = {c1:?} once, {c2:?} every time");
-        assert!(c1[0] > 2, "a Newton solve with several Jacobians: {c1:?}");
+        assert!(c1[0] >= 3, "t = 0 and two step lengths: {c1:?}");
+        assert_eq!(c1[1], 2, "recorded once");
         assert_eq!(c2[0], c1[0]);
         assert_eq!(
             c2[1],
             2 * c2[0],
             "both matrices preallocated at every assembly"
         );
-        assert_same_run(&once, &every, 0.0, &format!("rebuild on {ranks} rank(s)"));
+        assert_same_run(
+            &once,
+            &every,
+            0.0,
+            0.0,
+            &format!("rebuild on {ranks} rank(s)"),
+        );
     }
 }
 
-/// `-mat_type baij` (no native COO assembly in PETSc 3.18) takes the `MatSetValues` path.
+/// By default a linear scene assembles three times with `MatSetValues` and then switches to COO
+/// (Terzaghi: one assembly per step length, more than three), with the same run; the
+/// four-fractures scene (three step lengths) stays with `MatSetValues`.
+#[test]
+fn linear_scenes_switch_to_coo_after_three_assemblies() {
+    let case = "cases/terzaghi.toml";
+    let (sv, csv) = run_case(1, case, "coo_terz_sv", &[], &["-fp_assembly_setvalues"]);
+    let (auto, cauto) = run_case(1, case, "coo_terz", &[], &[]);
+    println!("terzaghi: FpJacobian, MatSetPreallCOO = {csv:?} (MatSetValues), {cauto:?} (default)");
+    assert!(cauto[0] > 3, "more than three assemblies: {cauto:?}");
+    assert_eq!(
+        cauto,
+        [csv[0], 2],
+        "COO recorded once, at the fourth assembly"
+    );
+    assert_same_run(
+        &sv,
+        &auto,
+        0.0,
+        0.0,
+        "terzaghi, default against MatSetValues",
+    );
+    let (_, ff) = run_case(
+        1,
+        "cases/four-fractures-conductive.toml",
+        "coo_ff_default",
+        &FOUR_FRACTURES,
+        &[],
+    );
+    assert_eq!(ff, [3, 0], "three assemblies, all MatSetValues");
+}
+
+/// `-mat_type baij` (no native COO assembly in PETSc 3.18) takes the `MatSetValues` path, even
+/// when COO is asked for.
 #[test]
 fn baij_matrices_take_the_set_values_path() {
     let sets = ["mesh.size=0.05"];
-    let (baij, c) = run_case(
-        1,
-        "cases/elastic-mms.toml",
-        "coo_baij",
-        &sets,
-        &["-mat_type", "baij"],
-    );
-    let (aij, _) = run_case(1, "cases/elastic-mms.toml", "coo_aij", &sets, &[]);
+    let case = "cases/elastic-mms.toml";
+    let baij_options = ["-mat_type", "baij", "-fp_assembly_coo"];
+    let (baij, c) = run_case(1, case, "coo_baij", &sets, &baij_options);
+    let (aij, _) = run_case(1, case, "coo_aij", &sets, &[]);
     assert_eq!(c, [1, 0], "one assembly, no COO preallocation");
-    assert_same_run(&aij, &baij, 1e-9, "baij against aij");
+    assert_same_run(&aij, &baij, 1e-9, 0.0, "baij against aij");
 }

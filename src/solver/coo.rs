@@ -2,9 +2,9 @@
 //!
 //! The first assembly records every entry the [`MatSink`] sees, `(row, column)` in call order
 //! (entries with a negative index, Dirichlet rows and columns, are dropped), and compresses the list:
-//! a counting sort by row and a small sort of each row's columns give the distinct entries, sorted,
-//! and for every recorded entry the slot of its distinct entry ([`compress`]). The distinct list goes
-//! to `MatSetPreallocationCOO` (already sorted and without repeats, PETSc's own sort of it is cheap).
+//! a counting sort by row and a marker per column give the distinct entries, row by row, and for
+//! every recorded entry the slot of its distinct entry ([`compress`]). The distinct list goes to
+//! `MatSetPreallocationCOO` (sorted by row and without repeats, PETSc's own sort of it is cheaper).
 //! Every assembly then adds each value the sink sees to its slot, in sink order (the same sums, in
 //! the same order, as `MatSetValues` with `ADD_VALUES` into a zeroed matrix), and hands the slot
 //! values to `MatSetValuesCOO`, which replaces the old values. No per-entry column search, no
@@ -13,7 +13,7 @@
 //! The order and number of entries must then be the same in every assembly. Each assembly hashes the
 //! index arguments of every sink call and counts the entries; when the hash or the count differ from
 //! the recorded pattern on any rank, the pattern is recorded again and the matrices are preallocated
-//! anew (this costs two extra evaluations of the Jacobian, only when the pattern changed).
+//! anew (this costs one extra evaluation of the Jacobian, only when the pattern changed).
 //!
 //! The fixed-stress Schur preconditioning matrix of the "p" split is filled in the same pass: its
 //! entries are the distinct Jacobian entries whose row and column are both pressures (matrix or
@@ -34,10 +34,11 @@ fn mix(h: u64, w: u32) -> u64 {
 }
 
 enum Mode<'a> {
-    /// Record `(row, column)` of every entry kept.
+    /// Record `(row, column)` and the value of every entry kept.
     Record {
         rows: &'a mut Vec<i32>,
         cols: &'a mut Vec<i32>,
+        vals: &'a mut Vec<f64>,
     },
     /// Add entry `k` (in sink order) to `vals[slot[k]]`; entries past the end of `slot` (a changed
     /// pattern, detected by the count) are dropped.
@@ -56,12 +57,17 @@ pub struct CooSink<'a> {
 }
 
 impl<'a> CooSink<'a> {
-    /// A sink that records the pattern (`rows` and `cols` are cleared).
-    pub fn recording(rows: &'a mut Vec<i32>, cols: &'a mut Vec<i32>) -> CooSink<'a> {
+    /// A sink that records the pattern and the values (the three vectors are cleared).
+    pub fn recording(
+        rows: &'a mut Vec<i32>,
+        cols: &'a mut Vec<i32>,
+        vals: &'a mut Vec<f64>,
+    ) -> CooSink<'a> {
         rows.clear();
         cols.clear();
+        vals.clear();
         CooSink {
-            mode: Mode::Record { rows, cols },
+            mode: Mode::Record { rows, cols, vals },
             hash: FNV_OFFSET,
             count: 0,
         }
@@ -98,11 +104,18 @@ impl MatSink for CooSink<'_> {
             }
             let row = &vals[a * n..(a + 1) * n];
             match &mut self.mode {
-                Mode::Record { rows, cols: cs } => {
-                    for &c in cols.iter().filter(|&&c| c >= 0) {
-                        rows.push(r);
-                        cs.push(c);
-                        self.count += 1;
+                Mode::Record {
+                    rows,
+                    cols: cs,
+                    vals,
+                } => {
+                    for (&c, &v) in cols.iter().zip(row) {
+                        if c >= 0 {
+                            rows.push(r);
+                            cs.push(c);
+                            vals.push(v);
+                            self.count += 1;
+                        }
                     }
                 }
                 Mode::Values { slot, vals } => {
@@ -121,8 +134,8 @@ impl MatSink for CooSink<'_> {
 }
 
 /// The distinct entries of a recorded list `(rows[k], cols[k])`, sorted by row (this rank's rows
-/// `lo..hi` first, then the other rows in increasing order) and by column within a row, and the
-/// slot (index into the distinct list) of every recorded entry.
+/// `lo..hi` first, then the other rows in increasing order), within a row in the order in which
+/// their columns first appear, and the slot (index into the distinct list) of every recorded entry.
 pub fn compress(rows: &[i32], cols: &[i32], lo: i32, hi: i32) -> (Vec<u32>, Vec<i32>, Vec<i32>) {
     assert_eq!(rows.len(), cols.len());
     let nloc = (hi - lo) as usize;
@@ -157,6 +170,10 @@ pub fn compress(rows: &[i32], cols: &[i32], lo: i32, hi: i32) -> (Vec<u32>, Vec<
         fill[i] += 1;
     }
     drop(fill);
+    // Distinct columns of each row in order of first appearance (PETSc sorts each row itself):
+    // `seen[c]` is the last row that had column c, `at[c]` its slot there.
+    let ncols = cols.iter().map(|&c| c as usize + 1).max().unwrap_or(0);
+    let (mut seen, mut at) = (vec![u32::MAX; ncols], vec![0u32; ncols]);
     let mut slot = vec![0u32; rows.len()];
     let (mut urows, mut ucols) = (Vec::new(), Vec::new());
     for i in 0..nrows {
@@ -165,22 +182,21 @@ pub fn compress(rows: &[i32], cols: &[i32], lo: i32, hi: i32) -> (Vec<u32>, Vec<
         } else {
             others[i - nloc]
         };
-        let b = &mut bucket[start[i]..start[i + 1]];
-        b.sort_unstable();
-        let mut last = None;
-        for &(c, k) in b.iter() {
-            if last != Some(c) {
+        for &(c, k) in &bucket[start[i]..start[i + 1]] {
+            let cu = c as usize;
+            if seen[cu] != i as u32 {
+                seen[cu] = i as u32;
+                at[cu] = ucols.len() as u32;
                 urows.push(row);
                 ucols.push(c);
-                last = Some(c);
             }
-            slot[k as usize] = (ucols.len() - 1) as u32;
+            slot[k as usize] = at[cu];
         }
     }
     (slot, urows, ucols)
 }
 
-/// The fixed-stress entries among distinct entries sorted by row: the positions `k` whose row and
+/// The fixed-stress entries among distinct entries grouped by row: the positions `k` whose row and
 /// column both map to the "p" split (`p_split(g) >= 0`), with their "p"-split indices.
 pub fn fixed_stress_entries(
     rows: &[i32],
@@ -272,12 +288,13 @@ impl CooAssembly {
         let mut all_same = same as i32;
         world.all_reduce_into(&(same as i32), &mut all_same, SystemOperation::min());
         if all_same == 0 {
-            let (mut rows, mut cols) = (Vec::new(), Vec::new());
+            let (mut rows, mut cols, mut raw) = (Vec::new(), Vec::new(), Vec::new());
             if let Some(p) = &self.pattern {
                 rows.reserve(p.slot.len());
                 cols.reserve(p.slot.len());
+                raw.reserve(p.slot.len());
             }
-            let mut sink = CooSink::recording(&mut rows, &mut cols);
+            let mut sink = CooSink::recording(&mut rows, &mut cols, &mut raw);
             evaluate(&mut sink);
             let (hash, _) = sink.signature();
             let (lo, hi) = system.range;
@@ -295,15 +312,18 @@ impl CooAssembly {
             let distinct = urows.len();
             jac.set_preallocation_coo(&mut urows, &mut ucols)?;
             drop((urows, ucols));
+            // The recorded values summed into their slots in sink order, as a values pass would.
             self.vals = vec![0.0; distinct];
-            let p = CooPattern {
+            for (&s, &v) in slot.iter().zip(&raw) {
+                self.vals[s as usize] += v;
+            }
+            drop(raw);
+            self.pattern = Some(CooPattern {
                 hash,
                 slot,
                 distinct,
                 fs_source,
-            };
-            evaluate(&mut CooSink::values(&p.slot, &mut self.vals));
-            self.pattern = Some(p);
+            });
             self.recordings += 1;
         }
         jac.set_values_coo(&self.vals)?;
@@ -332,10 +352,11 @@ mod tests {
     }
 
     fn record(dirichlet_col: bool) -> (Vec<i32>, Vec<i32>, (u64, usize)) {
-        let (mut r, mut c) = (Vec::new(), Vec::new());
-        let mut s = CooSink::recording(&mut r, &mut c);
+        let (mut r, mut c, mut v) = (Vec::new(), Vec::new(), Vec::new());
+        let mut s = CooSink::recording(&mut r, &mut c, &mut v);
         feed(&mut s, dirichlet_col);
         let sig = s.signature();
+        assert_eq!(v.len(), r.len());
         (r, c, sig)
     }
 

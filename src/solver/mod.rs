@@ -261,32 +261,61 @@ pub struct Callbacks<'a> {
     /// b^2 / K_dr (1/Pa) of its extra diagonal, rebuilt with the Jacobian.
     pub schur_pre: Option<(Mat, f64)>,
     /// How the Jacobian is assembled: `None` until the first assembly, then `Some(None)` for
-    /// `MatSetValues` (`-fp_assembly_setvalues`, or a matrix type without native COO assembly) or
-    /// `Some(Some(state))` for COO assembly ([`coo`]).
+    /// `MatSetValues` or `Some(Some(state))` for COO assembly ([`coo`]); see
+    /// [`Callbacks::choose_assembly`].
     assembly: Option<Option<coo::CooAssembly>>,
+    /// `MatSetValues` assemblies done so far.
+    set_values_assemblies: usize,
     /// Fixed-stress extra diagonal: "p"-split rows of the owned cells and their values.
     fs_diagonal: (Vec<i32>, Vec<f64>),
 }
 
-/// Adds the pressure-pressure entries of a Jacobian into a matrix numbered like the "p" split.
+/// Linear scenes assemble this many times with `MatSetValues` before they switch to COO assembly.
+const LINEAR_SET_VALUES_ASSEMBLIES: usize = 3;
+
+/// Adds the pressure-pressure entries of a Jacobian into a matrix numbered like the "p" split,
+/// and, with `jac`, every entry into the Jacobian too (one evaluation fills both).
 struct PSplitSink<'a> {
     mat: &'a mut Mat,
     dofs: &'a crate::dof::DofMap,
+    jac: Option<&'a mut Mat>,
 }
 
 impl MatSink for PSplitSink<'_> {
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
-        let r: Vec<i32> = rows
-            .iter()
-            .map(|&g| self.dofs.p_split_of_global(g))
-            .collect();
-        let c: Vec<i32> = cols
-            .iter()
-            .map(|&g| self.dofs.p_split_of_global(g))
-            .collect();
-        if r.iter().any(|&x| x >= 0) && c.iter().any(|&x| x >= 0) {
+        if let Some(j) = &mut self.jac {
+            MatSink::add(*j, rows, cols, vals);
+        }
+        const N: usize = 16;
+        if rows.len() > N || cols.len() > N {
+            let map = |g: &[i32]| -> Vec<i32> {
+                g.iter().map(|&g| self.dofs.p_split_of_global(g)).collect()
+            };
+            let (r, c) = (map(rows), map(cols));
+            if r.iter().any(|&x| x >= 0) && c.iter().any(|&x| x >= 0) {
+                self.mat
+                    .add_values(&r, &c, vals)
+                    .expect("MatSetValues within the p-split pattern");
+            }
+            return;
+        }
+        let (mut r, mut c) = ([-1i32; N], [-1i32; N]);
+        let mut any = false;
+        for (o, &g) in r.iter_mut().zip(rows) {
+            *o = self.dofs.p_split_of_global(g);
+            any |= *o >= 0;
+        }
+        if !any {
+            return;
+        }
+        any = false;
+        for (o, &g) in c.iter_mut().zip(cols) {
+            *o = self.dofs.p_split_of_global(g);
+            any |= *o >= 0;
+        }
+        if any {
             self.mat
-                .add_values(&r, &c, vals)
+                .add_values(&r[..rows.len()], &c[..cols.len()], vals)
                 .expect("MatSetValues within the p-split pattern");
         }
     }
@@ -315,40 +344,55 @@ impl<'a> Callbacks<'a> {
             event_jacobian: petsc::Event::register("FpJacobian")?,
             schur_pre: None,
             assembly: None,
+            set_values_assemblies: 0,
             fs_diagonal: (Vec::new(), Vec::new()),
         })
     }
 }
 
 impl Callbacks<'_> {
-    /// COO assembly when both matrices are of a type with native COO support and the user did not
-    /// ask for `-fp_assembly_setvalues`; also fills the fixed-stress extra diagonal.
-    fn choose_assembly(&mut self, jac: &Mat) -> petsc::Result<Option<coo::CooAssembly>> {
+    /// COO assembly ([`coo`]) or `MatSetValues`: `None` to decide at a later assembly. COO needs
+    /// both matrices of a type with native COO assembly (`seqaij`, `mpiaij`); then
+    /// `-fp_assembly_coo` asks for it from the first assembly, `-fp_assembly_setvalues` never, and
+    /// by default a nonlinear scene (a Jacobian per Newton iteration) uses it from the first
+    /// assembly and a linear one from the fourth: recording the pattern costs about one to three
+    /// `MatSetValues` assemblies and each COO assembly then a third to a quarter of one (measured,
+    /// docs/performance.md), so the linear scenes that assemble only two or three times (once per
+    /// step length) keep `MatSetValues`. Also fills the fixed-stress extra diagonal.
+    fn choose_assembly(&mut self, jac: &Mat) -> petsc::Result<Option<Option<coo::CooAssembly>>> {
         if let (Some((_, coef)), Some(f)) = (&self.schur_pre, &self.system.flow) {
-            self.fs_diagonal = self
-                .system
-                .cells
-                .iter()
-                .map(|&c| {
-                    let v = f.row_scale * *coef * f.tpfa.cell_volumes[c as usize];
-                    (self.system.dofs.p_split(c), v)
-                })
-                .unzip();
+            if self.fs_diagonal.0.is_empty() {
+                self.fs_diagonal = self
+                    .system
+                    .cells
+                    .iter()
+                    .map(|&c| {
+                        let v = f.row_scale * *coef * f.tpfa.cell_volumes[c as usize];
+                        (self.system.dofs.p_split(c), v)
+                    })
+                    .unzip();
+            }
         }
         let mut supported = coo::coo_supported(&jac.type_name()?);
         if let Some((sp, _)) = &self.schur_pre {
             supported &= coo::coo_supported(&sp.type_name()?);
         }
         if !supported || Options::has("-fp_assembly_setvalues")? {
+            return Ok(Some(None));
+        }
+        let coo_now = Options::has("-fp_assembly_coo")?
+            || !self.linear
+            || self.set_values_assemblies >= LINEAR_SET_VALUES_ASSEMBLIES;
+        if !coo_now {
             return Ok(None);
         }
-        Ok(Some(coo::CooAssembly::new(Options::has(
+        Ok(Some(Some(coo::CooAssembly::new(Options::has(
             "-fp_assembly_coo_rebuild",
-        )?)))
+        )?))))
     }
 
-    /// The `MatSetValues` assembly: Jacobian and unit Dirichlet diagonals, then the fixed-stress
-    /// matrix in a second pass.
+    /// The `MatSetValues` assembly: Jacobian and, in the same pass, the fixed-stress matrix; then
+    /// the unit Dirichlet diagonals and the fixed-stress extra diagonal.
     fn assemble_set_values(
         &mut self,
         xl: &[f64],
@@ -356,26 +400,29 @@ impl Callbacks<'_> {
         jac: &mut Mat,
     ) -> petsc::Result<()> {
         jac.zero_entries()?;
-        self.system.jacobian(xl, info, jac);
+        match &mut self.schur_pre {
+            Some((sp, _)) => {
+                sp.zero_entries()?;
+                self.system.jacobian(
+                    xl,
+                    info,
+                    &mut PSplitSink {
+                        mat: sp,
+                        dofs: self.system.dofs,
+                        jac: Some(jac),
+                    },
+                );
+                for (&i, &v) in self.fs_diagonal.0.iter().zip(&self.fs_diagonal.1) {
+                    sp.add_values(&[i], &[i], &[v])?;
+                }
+                sp.assemble()?;
+            }
+            None => self.system.jacobian(xl, info, jac),
+        }
         for &(g, _) in &self.step.borrow().dirichlet {
             jac.add_values(&[g], &[g], &[1.0])?;
         }
         jac.assemble()?;
-        if let Some((sp, _)) = &mut self.schur_pre {
-            sp.zero_entries()?;
-            self.system.jacobian(
-                xl,
-                info,
-                &mut PSplitSink {
-                    mat: sp,
-                    dofs: self.system.dofs,
-                },
-            );
-            for (&i, &v) in self.fs_diagonal.0.iter().zip(&self.fs_diagonal.1) {
-                sp.add_values(&[i], &[i], &[v])?;
-            }
-            sp.assemble()?;
-        }
         Ok(())
     }
 }
@@ -439,7 +486,7 @@ impl SnesCallbacks for Callbacks<'_> {
         self.event_jacobian.begin().map_err(fatal)?;
         let xl = self.gather.values(x).map_err(fatal)?;
         if self.assembly.is_none() {
-            self.assembly = Some(self.choose_assembly(jac).map_err(fatal)?);
+            self.assembly = self.choose_assembly(jac).map_err(fatal)?;
         }
         if let Some(Some(coo)) = &mut self.assembly {
             let dirichlet: Vec<i32> = self.step.borrow().dirichlet.iter().map(|d| d.0).collect();
@@ -460,6 +507,7 @@ impl SnesCallbacks for Callbacks<'_> {
         } else {
             self.assemble_set_values(&xl, StepInfo { dt, time }, jac)
                 .map_err(fatal)?;
+            self.set_values_assemblies += 1;
         }
         self.event_jacobian.end().map_err(fatal)?;
         self.assembled_dt = Some(dt);
