@@ -91,6 +91,10 @@ fn assert_same_run(
     assert!(compared > 0, "{what}: nothing compared");
 }
 
+/// A case file, a tag for its output directories, `--set` overrides, the options that select COO
+/// assembly and the expected number of COO preallocations.
+type Case<'a> = (&'a str, &'a str, &'a [&'a str], &'a [&'a str], usize);
+
 const FOUR_FRACTURES: [&str; 3] = ["mesh.size=0.3", "time.end=250", "time.output_times=[250.0]"];
 
 /// The coupled scene with split-node fractures and the fixed-stress matrix, a nonlinear one
@@ -101,7 +105,7 @@ const FOUR_FRACTURES: [&str; 3] = ["mesh.size=0.3", "time.end=250", "time.output
 #[test]
 fn coo_assembly_reproduces_the_set_values_runs() {
     let force: &[&str] = &["-fp_assembly_coo"];
-    let cases: [(&str, &str, &[&str], &[&str], usize); 3] = [
+    let cases: [Case; 3] = [
         (
             "cases/four-fractures-conductive.toml",
             "ff",
