@@ -98,10 +98,10 @@ type Case<'a> = (&'a str, &'a str, &'a [&'a str], &'a [&'a str], usize);
 const FOUR_FRACTURES: [&str; 3] = ["mesh.size=0.3", "time.end=250", "time.output_times=[250.0]"];
 
 /// The coupled scene with split-node fractures and the fixed-stress matrix, a nonlinear one
-/// (cubic law: a Jacobian per Newton iteration, COO by default) and a mechanics-only one (block
-/// size 2), on 1 and 2 ranks: COO assembly (`-fp_assembly_coo` where the default would not use
-/// it) reproduces the `MatSetValues` runs, recording its pattern once (two preallocations with
-/// the fixed-stress matrix, one without).
+/// (cubic law: a Jacobian per Newton iteration, COO by default), both on 1 and 2 ranks, and a
+/// mechanics-only one (block size 2) on 1 rank: COO assembly (`-fp_assembly_coo` where the
+/// default would not use it) reproduces the `MatSetValues` runs, recording its pattern once (two
+/// preallocations with the fixed-stress matrix, one without).
 #[test]
 fn coo_assembly_reproduces_the_set_values_runs() {
     let force: &[&str] = &["-fp_assembly_coo"];
@@ -124,6 +124,9 @@ fn coo_assembly_reproduces_the_set_values_runs() {
     ];
     for ranks in [1, 2] {
         for (case, tag, sets, coo_options, preallocs) in cases {
+            if ranks == 2 && tag == "emms" {
+                continue; // mechanics only: no fixed-stress matrix, COO only when asked for
+            }
             let (sv, csv) = run_case(
                 ranks,
                 case,

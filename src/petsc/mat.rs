@@ -111,8 +111,13 @@ impl Mat {
 
     /// Replaces the preallocation by the coordinate list `(rows[k], cols[k])` (global indices,
     /// repeats allowed, entries on other ranks allowed); PETSc may overwrite both arrays.
-    /// Collective. The values then come in that order through [`Mat::set_values_coo`].
-    pub fn set_preallocation_coo(&mut self, rows: &mut [Int], cols: &mut [Int]) -> Result<()> {
+    /// Collective. The values then come in that order through [`Mat::set_values_coo`] with the
+    /// returned layout.
+    pub fn set_preallocation_coo(
+        &mut self,
+        rows: &mut [Int],
+        cols: &mut [Int],
+    ) -> Result<CooLayout> {
         assert_eq!(rows.len(), cols.len());
         // SAFETY: both arrays hold rows.len() writable indices; PETSc copies what it keeps.
         unsafe {
@@ -121,15 +126,22 @@ impl Mat {
                 rows.len() as sys::PetscCount,
                 rows.as_mut_ptr(),
                 cols.as_mut_ptr()
-            ))
-        }
+            ))?
+        };
+        Ok(CooLayout {
+            raw: self.raw,
+            len: rows.len(),
+        })
     }
 
-    /// Sets every value of the coordinate list of [`Mat::set_preallocation_coo`] at once (repeats
-    /// summed; replacing the old values) and assembles. Collective. `vals.len()` must be the
-    /// length of that list (the caller checks).
-    pub fn set_values_coo(&mut self, vals: &[f64]) -> Result<()> {
-        // SAFETY: vals holds one value per COO entry (the caller's contract); PETSc only reads it.
+    /// Sets every value of the coordinate list of `layout` (the latest
+    /// [`Mat::set_preallocation_coo`] of this matrix) at once, repeats summed, replacing the old
+    /// values, and assembles. Collective. Panics unless `layout` is this matrix's and `vals` has
+    /// one value per entry.
+    pub fn set_values_coo(&mut self, layout: &CooLayout, vals: &[f64]) -> Result<()> {
+        assert!(layout.raw == self.raw, "COO layout of another matrix");
+        assert_eq!(vals.len(), layout.len, "one value per COO entry");
+        // SAFETY: vals holds one value per entry of the COO list PETSc holds; PETSc only reads it.
         unsafe { call!(MatSetValuesCOO(self.raw, vals.as_ptr(), sys::INSERT_VALUES)) }
     }
 
@@ -162,6 +174,13 @@ impl Mat {
             Ok((info.nz_used, info.memory))
         }
     }
+}
+
+/// The COO list a matrix was preallocated with (its length), as [`Mat::set_values_coo`] needs it.
+/// Only the latest preallocation of a matrix is valid: the caller keeps just that one.
+pub struct CooLayout {
+    raw: sys::Mat,
+    len: usize,
 }
 
 impl Drop for Mat {

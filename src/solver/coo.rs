@@ -19,7 +19,7 @@
 //! entries are the distinct Jacobian entries whose row and column are both pressures (matrix or
 //! fracture), so the pattern stores their slots, and its own extra diagonal follows them.
 
-use crate::petsc::{self, Mat};
+use crate::petsc::{self, CooLayout, Mat};
 use crate::system::{MatSink, StepInfo, System};
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
@@ -236,6 +236,8 @@ pub struct CooPattern {
 #[derive(Default)]
 pub struct CooAssembly {
     pattern: Option<CooPattern>,
+    /// The COO layouts of the Jacobian and of the fixed-stress matrix.
+    layouts: Option<(CooLayout, Option<CooLayout>)>,
     vals: Vec<f64>,
     fs_vals: Vec<f64>,
     /// Record the pattern anew at every assembly (`-fp_assembly_coo_rebuild`: tests the fallback).
@@ -300,17 +302,18 @@ impl CooAssembly {
             let (lo, hi) = system.range;
             let (slot, mut urows, mut ucols) = compress(&rows, &cols, lo as i32, hi as i32);
             drop((rows, cols));
-            let mut fs_source = Vec::new();
+            let (mut fs_source, mut fs_layout) = (Vec::new(), None);
             if let Some((sp, fs_rows, _)) = fs.as_mut() {
                 let (src, mut fr, mut fc) =
                     fixed_stress_entries(&urows, &ucols, |g| system.dofs.p_split_of_global(g));
                 fr.extend_from_slice(fs_rows);
                 fc.extend_from_slice(fs_rows);
-                sp.set_preallocation_coo(&mut fr, &mut fc)?;
+                fs_layout = Some(sp.set_preallocation_coo(&mut fr, &mut fc)?);
                 fs_source = src;
             }
             let distinct = urows.len();
-            jac.set_preallocation_coo(&mut urows, &mut ucols)?;
+            let jac_layout = jac.set_preallocation_coo(&mut urows, &mut ucols)?;
+            self.layouts = Some((jac_layout, fs_layout));
             drop((urows, ucols));
             // The recorded values summed into their slots in sink order, as a values pass would.
             self.vals = vec![0.0; distinct];
@@ -326,13 +329,16 @@ impl CooAssembly {
             });
             self.recordings += 1;
         }
-        jac.set_values_coo(&self.vals)?;
-        if let (Some((sp, _, diag)), Some(p)) = (fs, &self.pattern) {
+        let (Some(p), Some((jl, fl))) = (&self.pattern, &self.layouts) else {
+            unreachable!("a COO pattern is recorded above");
+        };
+        jac.set_values_coo(jl, &self.vals)?;
+        if let (Some((sp, _, diag)), Some(fl)) = (fs, fl) {
             self.fs_vals.clear();
             self.fs_vals
                 .extend(p.fs_source.iter().map(|&k| self.vals[k as usize]));
             self.fs_vals.extend_from_slice(diag);
-            sp.set_values_coo(&self.fs_vals)?;
+            sp.set_values_coo(fl, &self.fs_vals)?;
         }
         Ok(())
     }

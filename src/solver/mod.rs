@@ -356,7 +356,7 @@ impl Callbacks<'_> {
     /// `-fp_assembly_coo` asks for it from the first assembly, `-fp_assembly_setvalues` never, and
     /// by default a nonlinear scene (a Jacobian per Newton iteration) uses it from the first
     /// assembly and a linear one from the fourth: recording the pattern costs about one to three
-    /// `MatSetValues` assemblies and each COO assembly then a third to a quarter of one (measured,
+    /// `MatSetValues` assemblies and each COO assembly then about a fifth of one (measured,
     /// docs/performance.md), so the linear scenes that assemble only two or three times (once per
     /// step length) keep `MatSetValues`. Also fills the fixed-stress extra diagonal.
     fn choose_assembly(&mut self, jac: &Mat) -> petsc::Result<Option<Option<coo::CooAssembly>>> {
