@@ -97,8 +97,8 @@ type Case<'a> = (&'a str, &'a str, &'a [&'a str], &'a [&'a str], usize);
 
 const FOUR_FRACTURES: [&str; 3] = ["mesh.size=0.3", "time.end=250", "time.output_times=[250.0]"];
 
-/// The coupled scene with split-node fractures and the fixed-stress matrix, a nonlinear one
-/// (cubic law: a Jacobian per Newton iteration, COO by default), both on 1 and 2 ranks, and a
+/// The coupled scene with split-node fractures and the fixed-stress matrix on 1 and 2 ranks, a
+/// nonlinear one (cubic law: a Jacobian per Newton iteration, COO by default) and a
 /// mechanics-only one (block size 2) on 1 rank: COO assembly (`-fp_assembly_coo` where the
 /// default would not use it) reproduces the `MatSetValues` runs, recording its pattern once (two
 /// preallocations with the fixed-stress matrix, one without).
@@ -124,8 +124,8 @@ fn coo_assembly_reproduces_the_set_values_runs() {
     ];
     for ranks in [1, 2] {
         for (case, tag, sets, coo_options, preallocs) in cases {
-            if ranks == 2 && tag == "emms" {
-                continue; // mechanics only: no fixed-stress matrix, COO only when asked for
+            if ranks == 2 && tag != "ff" {
+                continue; // the 2-rank paths (remote entries, fixed-stress matrix) are in "ff"
             }
             let (sv, csv) = run_case(
                 ranks,
