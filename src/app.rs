@@ -837,6 +837,8 @@ pub const DEFAULT_BALANCE_TOL: f64 = 1e-8;
 struct Correction {
     steps: u64,
     solves: u64,
+    /// Steps above the tolerance left alone because they were at the round-off of the unknowns.
+    skipped: u64,
     worst: f64,
 }
 
@@ -861,7 +863,8 @@ fn timed_solve(
     Ok((report, res))
 }
 
-/// `max_i |R_i| / max_i S_i` over the flow rows of every rank at `x` (`r` is the residual at `x`).
+/// `max_i |R_i| / max_i S_i` over the flow rows of every rank at `x` (`r` is the residual at `x`),
+/// and `max_i S_i`.
 fn global_balance(
     system: &System,
     world: &SimpleCommunicator,
@@ -869,7 +872,7 @@ fn global_balance(
     x: &Vector,
     r: &Vector,
     st: &solver::StepState,
-) -> Result<f64, AppError> {
+) -> Result<(f64, f64), AppError> {
     let xl = gather.values(x)?;
     let mut scratch = r.duplicate()?;
     let mb = solver::local_mass_balance(system, &xl, st, r, &mut scratch, false)?;
@@ -879,7 +882,46 @@ fn global_balance(
         &mut g[..],
         SystemOperation::max(),
     );
-    Ok(if g[1] > 0.0 { g[0] / g[1] } else { 0.0 })
+    Ok((if g[1] > 0.0 { g[0] / g[1] } else { 0.0 }, g[1]))
+}
+
+/// The global balance that rounding the unknowns alone can cause, estimated with one residual
+/// evaluation: every entry of `x` moved by one unit in the last place (sign from a hash of its
+/// global index, so the same on any number of ranks), `max_i |R_i(x~) - R_i(x)|` over the flow rows,
+/// over `max_s`. A correction cannot gain below it, so the refinement does not try.
+fn rounding_floor(
+    system: &System,
+    world: &SimpleCommunicator,
+    snes: &mut Snes,
+    x: &Vector,
+    r: &Vector,
+    max_s: f64,
+) -> Result<f64, AppError> {
+    let mut xt = x.duplicate()?;
+    xt.copy_from(x)?;
+    let (lo, _) = xt.ownership_range()?;
+    {
+        let mut v = xt.view_mut()?;
+        for (k, e) in v.iter_mut().enumerate() {
+            if e.is_finite() && *e != 0.0 {
+                let h = ((lo + k) as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 63;
+                let b = e.to_bits();
+                *e = f64::from_bits(if h == 1 { b + 1 } else { b - 1 });
+            }
+        }
+    }
+    let mut rt = r.duplicate()?;
+    snes.residual_norm(&xt, &mut rt)?;
+    let (p0, np) = system.dofs.p_range_of(system.range);
+    let (f0, nf) = system.dofs.pf_range_of(system.range);
+    let (rv, tv) = (r.view()?, rt.view()?);
+    let q = (p0..p0 + np)
+        .chain(f0..f0 + nf)
+        .map(|i| (tv[i - lo] - rv[i - lo]).abs())
+        .fold(0.0, f64::max);
+    let mut qg = 0.0;
+    world.all_reduce_into(&q, &mut qg, SystemOperation::max());
+    Ok(if max_s > 0.0 { qg / max_s } else { 0.0 })
 }
 
 /// A PETSc option holding a number >= 0, `default` when absent.
@@ -1487,7 +1529,16 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         let (mut newton, mut krylov, mut res) =
             (report.newton_iterations, report.krylov_iterations, res);
         if system.flow.is_some() && !nonlinear && balance_tol > 0.0 && balance_corrections > 0 {
-            let mut g = global_balance(&system, world, gather, x, &r, &step_state.borrow())?;
+            let (mut g, max_s) =
+                global_balance(&system, world, gather, x, &r, &step_state.borrow())?;
+            if g > balance_tol.max(10.0 * balance_floor) {
+                // At the round-off of the unknowns already: remember it, do not solve again.
+                let floor = rounding_floor(&system, world, snes, x, &r, max_s)?;
+                if g <= 10.0 * floor {
+                    balance_floor = balance_floor.max(g);
+                    corrections.skipped += 1;
+                }
+            }
             let mut k = 0;
             while g > balance_tol.max(10.0 * balance_floor) && k < balance_corrections {
                 backup.copy_from(x)?;
@@ -1498,7 +1549,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 newton += rep.newton_iterations;
                 krylov += rep.krylov_iterations;
                 let g_new = if rep.converged && rn.is_finite() {
-                    global_balance(&system, world, gather, x, &r, &step_state.borrow())?
+                    global_balance(&system, world, gather, x, &r, &step_state.borrow())?.0
                 } else {
                     f64::INFINITY
                 };
@@ -1789,6 +1840,10 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         for (key, v) in [
             ("mass_balance_refined_steps", corrections.steps as f64),
             ("mass_balance_refinement_solves", corrections.solves as f64),
+            (
+                "mass_balance_at_round_off_steps",
+                corrections.skipped as f64,
+            ),
             ("mass_balance_global_refined", corrections.worst),
         ] {
             summary.qoi.insert(key.into(), v);
