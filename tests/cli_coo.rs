@@ -48,8 +48,8 @@ fn per_step(s: &serde_json::Value, key: &str) -> Vec<f64> {
 }
 
 /// Same Newton iterations per step, Krylov iterations per step within `krylov` of each other, and
-/// every error and quantity of interest (except the final residual norm, a round-off quantity)
-/// within `rel` of each other.
+/// every error and quantity of interest (except the round-off quantities: final residual norm, mass
+/// balance) within `rel` of each other.
 fn assert_same_run(
     a: &serde_json::Value,
     b: &serde_json::Value,
@@ -74,7 +74,9 @@ fn assert_same_run(
             continue;
         };
         for (k, va) in m {
-            if k == "residual_norm" {
+            // Round-off quantities: the final residual norm and the mass balance (at the
+            // resolution of the unknowns, see tests/cli_mass_balance.rs).
+            if k == "residual_norm" || k.starts_with("mass_balance_") {
                 continue;
             }
             let (Some(x), Some(y)) = (va.as_f64(), b[group][k].as_f64()) else {
