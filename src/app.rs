@@ -863,26 +863,38 @@ fn timed_solve(
     Ok((report, res))
 }
 
-/// `max_i |R_i| / max_i S_i` over the flow rows of every rank at `x` (`r` is the residual at `x`),
-/// and `max_i S_i`.
-fn global_balance(
+/// This rank's local mass balance at `x` (`r` is the residual at `x`); with the round-off floor
+/// `with_floor` (a Jacobian evaluation).
+fn balance_at(
     system: &System,
-    world: &SimpleCommunicator,
     gather: &mut Gather,
     x: &Vector,
     r: &Vector,
     st: &solver::StepState,
-) -> Result<(f64, f64), AppError> {
+    with_floor: bool,
+) -> Result<solver::MassBalance, AppError> {
     let xl = gather.values(x)?;
     let mut scratch = r.duplicate()?;
-    let mb = solver::local_mass_balance(system, &xl, st, r, &mut scratch, false)?;
+    Ok(solver::local_mass_balance(
+        system,
+        &xl,
+        st,
+        r,
+        &mut scratch,
+        with_floor,
+    )?)
+}
+
+/// `max_i |R_i| / max_i S_i` over the flow rows of every rank, and `max_i S_i`, from each rank's
+/// [`balance_at`].
+fn global_balance(world: &SimpleCommunicator, mb: &solver::MassBalance) -> (f64, f64) {
     let mut g = [0.0; 2];
     world.all_reduce_into(
         &[mb.max_residual, mb.max_scale][..],
         &mut g[..],
         SystemOperation::max(),
     );
-    Ok((if g[1] > 0.0 { g[0] / g[1] } else { 0.0 }, g[1]))
+    (if g[1] > 0.0 { g[0] / g[1] } else { 0.0 }, g[1])
 }
 
 /// The global balance that rounding the unknowns alone can cause, estimated with one residual
@@ -1094,7 +1106,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     // METIS, the broadcast, the ownership); `setup` the scene and the rest.
     stage_setup.push()?;
     let t_setup0 = Instant::now();
-    let (owner, scene) = std::thread::scope(|sc| {
+    let (owner, scene, t0) = std::thread::scope(|sc| {
         let metis =
             (rank == 0 && nranks > 1).then(|| sc.spawn(|| partition::metis_cells(&mesh, nranks)));
         let scene = scene::build(&case, &mesh);
@@ -1106,14 +1118,12 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             None if rank == 0 => partition::metis_cells(&mesh, nranks),
             None => Ok(vec![0u32; mesh.num_cells()]),
         };
-        (owner.map(|o| (o, t0)), scene)
+        (owner, scene, t0)
     });
-    let (mut owner, t0) = owner.map_err(AppError::Run)?;
+    let mut owner = owner.map_err(AppError::Run)?;
     world.process_at_rank(0).broadcast_into(&mut owner[..]);
     let part = Partition::from_cell_owner(&mesh, nranks, owner);
     let t_partition = t0.elapsed().as_secs_f64();
-    let t_setup_before = t_setup0.elapsed().as_secs_f64() - t_partition;
-    let t_setup0 = Instant::now();
 
     // Scene, DOFs, system.
     let Scene {
@@ -1434,7 +1444,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     }
     Stage::pop()?;
 
-    let t_setup = t_setup_before + t_setup0.elapsed().as_secs_f64();
+    let t_setup = t_setup0.elapsed().as_secs_f64() - t_partition;
 
     // Time loop.
     let mut stepper = crate::stepping::Stepper::new(&case.time, !flow_on);
@@ -1528,9 +1538,11 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         }
         let (mut newton, mut krylov, mut res) =
             (report.newton_iterations, report.krylov_iterations, res);
+        // This rank's mass balance at the final x, when the refinement computed it.
+        let mut balance_final = None;
         if system.flow.is_some() && !nonlinear && balance_tol > 0.0 && balance_corrections > 0 {
-            let (mut g, max_s) =
-                global_balance(&system, world, gather, x, &r, &step_state.borrow())?;
+            let mut mb = balance_at(&system, gather, x, &r, &step_state.borrow(), false)?;
+            let (mut g, max_s) = global_balance(world, &mb);
             if g > balance_tol.max(10.0 * balance_floor) {
                 // At the round-off of the unknowns already: remember it, do not solve again.
                 let floor = rounding_floor(&system, world, snes, x, &r, max_s)?;
@@ -1548,18 +1560,20 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 corrections.solves += 1;
                 newton += rep.newton_iterations;
                 krylov += rep.krylov_iterations;
-                let g_new = if rep.converged && rn.is_finite() {
-                    global_balance(&system, world, gather, x, &r, &step_state.borrow())?.0
+                let next = if rep.converged && rn.is_finite() {
+                    let m = balance_at(&system, gather, x, &r, &step_state.borrow(), false)?;
+                    Some((global_balance(world, &m).0, m))
                 } else {
-                    f64::INFINITY
+                    None
                 };
-                if g_new.is_nan() || g_new > g {
+                let Some((g_new, m_new)) = next.filter(|(g_new, _)| *g_new <= g) else {
                     // Worse (or failed): keep the state before this correction.
                     x.copy_from(&backup)?;
                     snes.residual_norm(x, &mut r)?;
                     balance_floor = balance_floor.max(g);
                     break;
-                }
+                };
+                mb = m_new;
                 res = rn;
                 let stalled = g_new > 0.1 * g;
                 g = g_new;
@@ -1573,17 +1587,25 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 corrections.steps += 1;
             }
             corrections.worst = corrections.worst.max(g);
+            balance_final = Some(mb);
         }
         // Local mass balance of every cell at the converged state (r holds the residual at x): the
         // largest |R_i| / sum_k |r_ik| over cells and steps, and max |R| / max sum |r| for comparison;
         // flow-only scenes, or every flow scene with `-fp_mass_balance`, which adds the resolution
-        // floor (a Jacobian evaluation per step).
+        // floor (a Jacobian evaluation per step). Without the floor, the refinement's figures at
+        // this x are the same.
         if system.flow.is_some() && (mass_balance_full || system.mech.is_none()) {
-            let xl = gather.values(x)?;
-            let mut scratch = r.duplicate()?;
-            let st = step_state.borrow();
-            let mb =
-                solver::local_mass_balance(&system, &xl, &st, &r, &mut scratch, mass_balance_full)?;
+            let mb = match balance_final.filter(|_| !mass_balance_full) {
+                Some(mb) => mb,
+                None => balance_at(
+                    &system,
+                    gather,
+                    x,
+                    &r,
+                    &step_state.borrow(),
+                    mass_balance_full,
+                )?,
+            };
             let local = [
                 mb.per_cell,
                 mb.max_residual,

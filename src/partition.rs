@@ -21,8 +21,6 @@ pub struct Partition {
     /// First new index of each rank's cells / nodes; length num_ranks + 1.
     pub cell_start: Vec<usize>,
     pub node_start: Vec<usize>,
-    /// Number of cell-dual-graph edges cut by the partition.
-    pub edge_cut: usize,
 }
 
 /// Dual graph of the triangles in CSR form (METIS input): neighbours across shared edges, each
@@ -115,14 +113,6 @@ impl Partition {
         }
         let (cell_new, cell_start) = renumber(&cell_owner, num_ranks);
         let (node_new, node_start) = renumber(&node_owner, num_ranks);
-        let cut = if num_ranks > 1 {
-            adjacent_cells(mesh)
-                .iter()
-                .filter(|&&(a, b)| cell_owner[a as usize] != cell_owner[b as usize])
-                .count()
-        } else {
-            0
-        };
         Partition {
             num_ranks,
             cell_owner,
@@ -131,8 +121,16 @@ impl Partition {
             node_new,
             cell_start,
             node_start,
-            edge_cut: cut,
         }
+    }
+
+    /// Number of cell-dual-graph edges of `mesh` cut by the partition (computed on demand: the run
+    /// itself does not need it).
+    pub fn edge_cut(&self, mesh: &Mesh) -> usize {
+        adjacent_cells(mesh)
+            .iter()
+            .filter(|&&(a, b)| self.cell_owner[a as usize] != self.cell_owner[b as usize])
+            .count()
     }
 
     /// Original cell indices owned by `rank`, in increasing order.
@@ -223,6 +221,6 @@ mod tests {
                 assert!(p.node_owner[v as usize] <= p.cell_owner[c]);
             }
         }
-        assert!(p.edge_cut >= 1);
+        assert!(p.edge_cut(&m) >= 1);
     }
 }
