@@ -470,8 +470,11 @@ fn write_output(
     pvd: &mut Pvd,
 ) -> Result<(), AppError> {
     let nc = mesh.num_cells();
-    for l in lines {
-        write_line_sample(dir, case_name, index, t, mesh, fs, l)?;
+    if !lines.is_empty() {
+        let locator = crate::mesh::CellLocator::new(mesh);
+        for l in lines {
+            write_line_sample(dir, case_name, index, t, mesh, &locator, fs, l)?;
+        }
     }
     let rank_of: Vec<f64> = part.cell_owner.iter().map(|&o| o as f64).collect();
     let mut strain = Vec::new();
@@ -682,12 +685,14 @@ fn fracture_fluxes(
 
 /// Samples the matrix pressure along a line (the cell containing each point) and writes
 /// `<case>_line_<name>_<index>.csv` (s, x, y, p) and a PNG plot of p against s.
+#[allow(clippy::too_many_arguments)]
 fn write_line_sample(
     dir: &Path,
     case_name: &str,
     index: usize,
     t: f64,
     mesh: &Mesh,
+    locator: &crate::mesh::CellLocator,
     fs: &Fieldset,
     line: &case::SampleLine,
 ) -> Result<(), AppError> {
@@ -702,7 +707,7 @@ fn write_line_sample(
             line.from[0] + a * (line.to[0] - line.from[0]),
             line.from[1] + a * (line.to[1] - line.from[1]),
         ];
-        if let Some(c) = crate::physics::flow::locate_cell(mesh, x) {
+        if let Some(c) = locator.locate(mesh, x) {
             let mut row = vec![a * len, x[0], x[1]];
             if has_p {
                 row.push(fs.p[c as usize]);

@@ -1,7 +1,7 @@
 //! Wells: cell location, Peaceman equivalent radius and index, steady radial flow.
 mod flow_common;
 
-use flow_common::{delaunay, mesh_from, split_square_grid, Triplets};
+use flow_common::{delaunay, mesh_from, perturbed_delaunay_grid, split_square_grid, Lcg, Triplets};
 use fracporo::geometry::length;
 use fracporo::physics::flow::{
     bhp_well_flux, boundary_pressure_flux, build_tpfa, face_flux, locate_cell,
@@ -28,6 +28,57 @@ fn locate_cell_inside_on_edges_outside() {
     }
     assert_eq!(locate_cell(&mesh, [1.2, 0.5]), None);
     assert_eq!(locate_cell(&mesh, [f64::NAN, 0.5]), None);
+}
+
+/// The bucket locator (line sampling) answers exactly like the scan, also on vertices and edges
+/// (where several cells contain the point and the tie rule decides), on the boundary, just
+/// outside it and far away.
+#[test]
+fn bucket_locator_agrees_with_the_scan_everywhere() {
+    use fracporo::mesh::CellLocator;
+    for mesh in [
+        split_square_grid(7, 5, 3.0, 2.0),
+        perturbed_delaunay_grid(12, 9, 1.0, 0.7, 0.3, 7),
+    ] {
+        let loc = CellLocator::new(&mesh);
+        let mut pts: Vec<[f64; 2]> = mesh.points.clone();
+        for t in &mesh.triangles {
+            for a in 0..3 {
+                let (p, q) = (
+                    mesh.points[t[a] as usize],
+                    mesh.points[t[(a + 1) % 3] as usize],
+                );
+                pts.push([0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])]);
+                pts.push([0.25 * p[0] + 0.75 * q[0], 0.25 * p[1] + 0.75 * q[1]]);
+            }
+        }
+        let (xmax, ymax) = mesh
+            .points
+            .iter()
+            .fold((0.0f64, 0.0f64), |(a, b), p| (a.max(p[0]), b.max(p[1])));
+        let mut rng = Lcg(11);
+        for _ in 0..2000 {
+            pts.push([
+                (0.5 + 0.6 * rng.next()) * xmax,
+                (0.5 + 0.6 * rng.next()) * ymax,
+            ]);
+        }
+        pts.extend([
+            [-1e-14, 0.3 * ymax],
+            [xmax + 1e-14, 0.5 * ymax],
+            [0.5 * xmax, -1e-3],
+            [1e6, 1e6],
+            [f64::NAN, 0.0],
+            [0.0, f64::INFINITY],
+        ]);
+        let mut inside = 0;
+        for p in pts {
+            let a = locate_cell(&mesh, p);
+            assert_eq!(loc.locate(&mesh, p), a, "{p:?}");
+            inside += a.is_some() as usize;
+        }
+        assert!(inside > 1000, "{inside}");
+    }
 }
 
 #[test]

@@ -4,6 +4,7 @@
 //! the partitioner decides which rank owns which triangle. Topology here knows no PETSc and no MPI.
 
 pub mod gmsh;
+pub mod locate;
 pub mod mesher;
 
 /// Index of a mesh node (vertex).
@@ -46,6 +47,7 @@ pub struct Mesh {
 }
 
 /// Errors of mesh generation and mesh import.
+pub use locate::CellLocator;
 pub use mesher::MeshError;
 
 impl Mesh {

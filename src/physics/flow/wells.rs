@@ -44,7 +44,7 @@ use crate::mesh::{CellId, Mesh};
 /// the answer is deterministic and independent of the triangle order only up to exact ties.
 /// Linear in the number of cells (wells are few).
 pub fn locate_cell(mesh: &Mesh, point: [f64; 2]) -> Option<CellId> {
-    const TOL: f64 = 1e-12;
+    const TOL: f64 = crate::mesh::locate::INSIDE_TOL;
     if !(point[0].is_finite() && point[1].is_finite()) {
         return None;
     }
