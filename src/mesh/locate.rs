@@ -164,16 +164,28 @@ impl CellLocator {
             return None;
         }
         let b = g.bin(point[1], 1) * g.n[0] + g.bin(point[0], 0);
-        let mut best: Option<(CellId, f64)> = None;
-        for &c in &self.cells[self.start[b] as usize..self.start[b + 1] as usize] {
-            let Some(l) = barycentric(&mesh.cell_coords(c), point) else {
-                continue;
-            };
-            let depth = l[0].min(l[1]).min(l[2]);
-            if depth >= -INSIDE_TOL && best.map_or(true, |(_, d)| depth > d) {
-                best = Some((c, depth));
-            }
-        }
-        best.map(|(c, _)| c)
+        let bucket = &self.cells[self.start[b] as usize..self.start[b + 1] as usize];
+        deepest_cell(mesh, bucket.iter().copied(), point)
     }
+}
+
+/// Among `candidates` (in increasing order), the cell in which `point` lies deepest (largest
+/// smallest barycentric coordinate, at least `-INSIDE_TOL`), ties to the first; `None` if none
+/// contains it. Degenerate cells are skipped.
+pub fn deepest_cell(
+    mesh: &Mesh,
+    candidates: impl Iterator<Item = CellId>,
+    point: [f64; 2],
+) -> Option<CellId> {
+    let mut best: Option<(CellId, f64)> = None;
+    for c in candidates {
+        let Some(l) = barycentric(&mesh.cell_coords(c), point) else {
+            continue;
+        };
+        let depth = l[0].min(l[1]).min(l[2]);
+        if depth >= -INSIDE_TOL && best.map_or(true, |(_, d)| depth > d) {
+            best = Some((c, depth));
+        }
+    }
+    best.map(|(c, _)| c)
 }

@@ -33,7 +33,7 @@
 //! `√det K`, as Peaceman 1983 does).
 
 use super::{positive, FlowError, Tpfa};
-use crate::geometry::{barycentric, length};
+use crate::geometry::length;
 use crate::mesh::{CellId, Mesh};
 
 /// The cell containing `point`, or `None` when the point is outside the mesh.
@@ -44,25 +44,14 @@ use crate::mesh::{CellId, Mesh};
 /// the answer is deterministic and independent of the triangle order only up to exact ties.
 /// Linear in the number of cells (wells are few).
 pub fn locate_cell(mesh: &Mesh, point: [f64; 2]) -> Option<CellId> {
-    const TOL: f64 = crate::mesh::locate::INSIDE_TOL;
     if !(point[0].is_finite() && point[1].is_finite()) {
         return None;
     }
-    let mut best: Option<(CellId, f64)> = None;
-    for c in 0..mesh.num_cells() as CellId {
+    let valid = |&c: &CellId| {
         let t = mesh.triangles[c as usize];
-        if t.iter().any(|&n| n as usize >= mesh.num_nodes()) {
-            continue;
-        }
-        let Some(l) = barycentric(&mesh.cell_coords(c), point) else {
-            continue;
-        };
-        let depth = l[0].min(l[1]).min(l[2]);
-        if depth >= -TOL && best.map_or(true, |(_, d)| depth > d) {
-            best = Some((c, depth));
-        }
-    }
-    best.map(|(c, _)| c)
+        t.iter().all(|&n| (n as usize) < mesh.num_nodes())
+    };
+    crate::mesh::locate::deepest_cell(mesh, (0..mesh.num_cells() as CellId).filter(valid), point)
 }
 
 /// Peaceman equivalent radius r_e (m) of a well at `well_point` in cell `cell` (see the module
