@@ -31,6 +31,9 @@ pub struct RunArgs {
     pub case: PathBuf,
     pub out: Option<PathBuf>,
     pub sets: Vec<String>,
+    /// The `-options_file` arguments of the command line, in order (PETSc reads them at
+    /// initialization and keeps no record of them in its options database).
+    pub options_files: Vec<String>,
 }
 
 /// Why a run stopped.
@@ -1907,9 +1910,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         .solver
         .recipes
         .insert("default".into(), format!("{recipe} (built-in)"));
-    if let Some(f) = Options::get_string("-options_file").ok().flatten() {
-        summary.solver.options_files.push(f);
-    }
+    summary.solver.options_files = args.options_files.clone();
     if let Some(msg) = &failure {
         summary.status = msg.clone();
     }

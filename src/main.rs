@@ -74,6 +74,9 @@ fn parse_run(args: &[String]) -> Result<(RunArgs, Vec<String>), String> {
         } else if a.starts_with("--") {
             return Err(format!("unknown option `{a}` (fracporo options are --out and --set; PETSc options start with a single dash)"));
         } else if a.starts_with('-') {
+            if a == "-options_file" {
+                run.options_files.push(value(i)?);
+            }
             petsc_args.push(a.clone());
             i += 1;
             // A following argument that does not start with '-' is this option's value.

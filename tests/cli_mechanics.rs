@@ -73,6 +73,13 @@ fn one_and_two_ranks_agree() {
     let s1 = run_ok(1, &case, &o1, DIRECT);
     let s2 = run_ok(2, &case, &o2, DIRECT);
     assert_eq!(s1["dofs"], s2["dofs"]);
+    // The summary names the options file the run read.
+    for s in [&s1, &s2] {
+        assert_eq!(
+            s["solver"]["options_files"],
+            serde_json::json!(["petsc-options/mechanics-direct.opts"])
+        );
+    }
     assert_eq!(num(&s2, &["ranks"]), 2.0);
     let u1 = vtu_array(&o1.join("elastic-mms_0000.vtu"), "displacement");
     let u2 = vtu_array(&o2.join("elastic-mms_0000.vtu"), "displacement");
