@@ -22,12 +22,13 @@ install_missing() {
         [ -x "$HOME/.cargo/bin/cargo" ] && export PATH="$HOME/.cargo/bin:$PATH"
     fi
     command -v cargo >/dev/null 2>&1 || { echo "setup: cargo (Rust >= 1.80) not found; install Rust first" >&2; exit 1; }
-    # A clean build with the test suite takes about 1.2 GB in target/ (plus the crates in
-    # CARGO_HOME). A full disk shows up as the linker dying ("signal 7 [Bus error]"): say so first.
+    # A clean build takes about 0.5 GB in target/release, the test suite's outputs 1.2 GB in
+    # target/tmp, the crates 0.2 GB in CARGO_HOME. A full disk shows up as the linker dying
+    # ("signal 7 [Bus error]"): say so first.
     local free_mb
     free_mb=$(df -Pm . | awk 'NR == 2 { print $4 }')
     if [ -n "$free_mb" ] && [ "$free_mb" -lt 2048 ]; then
-        echo "setup: warning: only ${free_mb} MB free on the disk of $(pwd); the build and the test suite need about 1.5 GB; free some space (old target/ directories) if the linker fails with a bus error" >&2
+        echo "setup: warning: only ${free_mb} MB free on the disk of $(pwd); the build and the test suite need about 2 GB; free some space (old target/ directories) if the linker fails with a bus error" >&2
     fi
 }
 
