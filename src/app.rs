@@ -1425,8 +1425,10 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         schur_pre = Some(sp.share()?);
         callbacks.schur_pre = Some((sp, coef));
     }
-    if let Some(fm) = &system.fmech {
-        // The rotation of PC type fpframe (solver/frame.rs), in the numbering of the u DOFs.
+    let fpframe_named = Options::names_pc_type("fpframe")?;
+    if let (Some(fm), true) = (&system.fmech, fpframe_named) {
+        // The rotation of PC type fpframe (solver/frame.rs), in the numbering of the u DOFs, only
+        // when some option (or `-fp_fracture_frame_pc 1`'s recipe) asks for that PC.
         let d = dirichlet.as_deref();
         solver::frame::install(world, mesh, fm, &dofs, &part, frame_band, d)
             .map_err(AppError::Run)?;

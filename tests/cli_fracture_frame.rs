@@ -94,3 +94,45 @@ fn fpframe_without_fractures_is_a_clear_error() {
     );
     assert_one_line_error(&o, 1, &["fpframe", "fractures"]);
 }
+
+/// The rotation (a matrix with the options prefix `fpframe_`, shown by `-fpframe_mat_view` when it
+/// is assembled) is built only when an option chooses the PC type `fpframe`, directly or in a
+/// composite's list; a fractured scene with the default recipe builds none.
+#[test]
+fn the_rotation_is_built_only_when_fpframe_is_chosen() {
+    let case = repo().join("cases/four-fractures-conductive.toml");
+    let base = [
+        "--set",
+        "mesh.size=0.6",
+        "--set",
+        "time.end=100",
+        "--set",
+        "time.output_times=[100.0]",
+        "-fpframe_mat_view",
+        "::ascii_info",
+    ];
+    for (name, extra, built) in [
+        ("frame_view_default", &[][..], false),
+        (
+            "frame_view_recipe",
+            &["-fp_fracture_frame_pc", "1"][..],
+            true,
+        ),
+        (
+            "frame_view_direct",
+            &["-fieldsplit_u_pc_type", "fpframe"][..],
+            true,
+        ),
+    ] {
+        let mut args = base.to_vec();
+        args.extend_from_slice(extra);
+        let o = run(1, &case, &out_dir(name), &args);
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert_eq!(stdout.contains("(fpframe_)"), built, "{name}: {stdout}");
+    }
+}

@@ -75,6 +75,31 @@ impl Options {
         ))
     }
 
+    /// Whether some option of the database (any prefix) chooses the PC type `pc_type`: a
+    /// `-...pc_type` with that value, or a `-...pc_composite_pcs` list that contains it.
+    pub fn names_pc_type(pc_type: &str) -> Result<bool> {
+        let mut all: *mut std::os::raw::c_char = std::ptr::null_mut();
+        // SAFETY: NULL options object means the global database; PETSc allocates the string.
+        unsafe { call!(PetscOptionsGetAll(std::ptr::null_mut(), &mut all))? };
+        if all.is_null() {
+            return Ok(false);
+        }
+        // SAFETY: a NUL-terminated string allocated by PETSc, copied before it is freed with
+        // PetscFree (through the shim).
+        let text = unsafe { std::ffi::CStr::from_ptr(all) }
+            .to_string_lossy()
+            .into_owned();
+        // SAFETY: `all` came from PetscMalloc and is freed once.
+        unsafe { call!(fp_free(all.cast()))? };
+        let words: Vec<&str> = text.split_whitespace().collect();
+        Ok(words.windows(2).any(|w| {
+            w[0].starts_with('-')
+                && ((w[0].ends_with("pc_type") && w[1] == pc_type)
+                    || (w[0].ends_with("pc_composite_pcs")
+                        && w[1].split(',').any(|t| t == pc_type)))
+        }))
+    }
+
     /// Applies the lines of an options file as defaults (`-key value` pairs, `#` comments): each option
     /// is set only when the user has not given it, so command-line options and `-options_file` win.
     pub fn apply_defaults_text(text: &str) -> Result<()> {

@@ -11,9 +11,10 @@
 //! plain BoomerAMG (recipe `poro-fieldsplit-frame.opts`). That needs fewer iterations than the
 //! default but no fewer than three plain V-cycles at 103k triangles, and more wall time, so it is
 //! off by default: `-fp_fracture_frame_pc 1` applies the recipe.
-//! The rotation itself is built in every scene with split-node fractures (it is cheap), so
-//! `-fieldsplit_u_pc_type fpframe` (or `-pc_type fpframe` in mechanics-only scenes) works directly;
-//! the inner PC then reads the options prefix `<prefix>rot_`.
+//! The rotation is built in scenes with split-node fractures whenever an option names the PC type
+//! (`Options::names_pc_type("fpframe")`, any prefix), so `-fieldsplit_u_pc_type fpframe` (or
+//! `-pc_type fpframe` in mechanics-only scenes) works directly; the inner PC then reads the options
+//! prefix `<prefix>rot_`. Scenes that do not use it build nothing.
 
 use crate::dof::DofMap;
 use crate::partition::Partition;
