@@ -469,14 +469,13 @@ fn write_output(
     p0: f64,
     exact: Option<&Exact>,
     fractures: (&[[u32; 2]], &[CellArray]),
-    lines: &[case::SampleLine],
+    lines: Option<(&[case::SampleLine], &crate::mesh::CellLocator)>,
     pvd: &mut Pvd,
 ) -> Result<(), AppError> {
     let nc = mesh.num_cells();
-    if !lines.is_empty() {
-        let locator = crate::mesh::CellLocator::new(mesh);
+    if let Some((lines, locator)) = lines {
         for l in lines {
-            write_line_sample(dir, case_name, index, t, mesh, &locator, fs, l)?;
+            write_line_sample(dir, case_name, index, t, mesh, locator, fs, l)?;
         }
     }
     let rank_of: Vec<f64> = part.cell_owner.iter().map(|&o| o as f64).collect();
@@ -1699,6 +1698,10 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         }
         qh.push((t, q));
     };
+    // The cells of the line samples' points are found through one bucket grid for the whole run
+    // (rank 0 writes; the mesh does not change).
+    let line_locator =
+        (rank == 0 && !case.output.lines.is_empty()).then(|| crate::mesh::CellLocator::new(mesh));
     // Writes one output time (rank 0) inside the Output stage and counts its time.
     let emit = |t: f64,
                 fs: &Fieldset,
@@ -1725,7 +1728,9 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                     &fracture_lines,
                     &fracture_cell_data(&system, fs, &fracture_apertures),
                 ),
-                &case.output.lines,
+                line_locator
+                    .as_ref()
+                    .map(|loc| (&case.output.lines[..], loc)),
                 pvd,
             )?;
         }
