@@ -54,20 +54,13 @@ pub fn dual_graph(mesh: &Mesh) -> (Vec<metis::Idx>, Vec<metis::Idx>) {
 /// Every pair of distinct triangles that share an edge, `(smaller, larger)` (an edge shared by
 /// more than two triangles gives every pair among them).
 fn adjacent_cells(mesh: &Mesh) -> Vec<(u32, u32)> {
-    let mut edges: Vec<(u32, u32, u32)> = Vec::with_capacity(mesh.triangles.len() * 3);
-    for (c, t) in mesh.triangles.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            edges.push((a.min(b), a.max(b), c as u32));
-        }
-    }
-    edges.sort_unstable();
+    let edges = mesh.edge_incidences();
     let mut pairs = Vec::with_capacity(edges.len() / 2 + 1);
-    for run in edges.chunk_by(|x, y| x.0 == y.0 && x.1 == y.1) {
+    for run in edges.chunk_by(|x, y| x.0 == y.0) {
         for (i, a) in run.iter().enumerate() {
             for b in &run[i + 1..] {
-                if a.2 != b.2 {
-                    pairs.push((a.2.min(b.2), a.2.max(b.2)));
+                if a.1 != b.1 {
+                    pairs.push((a.1.min(b.1), a.1.max(b.1)));
                 }
             }
         }

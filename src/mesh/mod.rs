@@ -66,6 +66,20 @@ impl Mesh {
             self.points[t[2] as usize],
         ]
     }
+    /// Every incidence `(edge, cell, local edge)` of the triangles, the edge as its sorted node
+    /// pair and local edge `e` running from corner `e` to corner `e + 1`, sorted by edge, then
+    /// cell: the incidences of each edge are one contiguous run (`chunk_by` on the edge).
+    pub fn edge_incidences(&self) -> Vec<([NodeId; 2], CellId, u8)> {
+        let mut inc = Vec::with_capacity(3 * self.triangles.len());
+        for (c, t) in self.triangles.iter().enumerate() {
+            for e in 0..3 {
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                inc.push(([a.min(b), a.max(b)], c as CellId, e as u8));
+            }
+        }
+        inc.sort_unstable();
+        inc
+    }
     /// Part id of a boundary part by name.
     pub fn part_id(&self, name: &str) -> Option<u32> {
         self.part_names

@@ -282,15 +282,7 @@ pub fn build_tpfa_with(
     // Edge -> (cell, local edge) incidences, sorted by edge (then cell): each edge's incidences
     // are a contiguous run, visited in edge order (deterministic face order and error reports).
     // A sorted list rather than a hash map of vectors: 5x faster at a million cells.
-    let mut incidences: Vec<([NodeId; 2], CellId, usize)> = Vec::with_capacity(3 * num_cells);
-    for (c, t) in mesh.triangles.iter().enumerate() {
-        for e in 0..3 {
-            let (a, b) = (t[e], t[(e + 1) % 3]);
-            let key = if a < b { [a, b] } else { [b, a] };
-            incidences.push((key, c as CellId, e));
-        }
-    }
-    incidences.sort_unstable();
+    let incidences = mesh.edge_incidences();
 
     let side = |cell: CellId, e: usize| -> Result<(Side, [f64; 2], [f64; 2], f64), FlowError> {
         let x = mesh.cell_coords(cell);
@@ -336,7 +328,7 @@ pub fn build_tpfa_with(
     for run in incidences.chunk_by(|a, b| a.0 == b.0) {
         let key = &run[0].0;
         inc.clear();
-        inc.extend(run.iter().map(|&(_, c, e)| (c, e)));
+        inc.extend(run.iter().map(|&(_, c, e)| (c, e as usize)));
         match inc.as_slice() {
             [only] => {
                 one_sided.push((*key, *only));
