@@ -8,18 +8,10 @@ use common::*;
 /// Krylov iterations per step of the four-fractures scene, h = 0.3, t = 0, 100 s, 250 s.
 fn four_fractures(ranks: usize, name: &str, extra: &[&str]) -> Vec<f64> {
     let case = repo().join("cases/four-fractures-conductive.toml");
-    let mut args = vec![
-        "--set",
-        "mesh.size=0.3",
-        "--set",
-        "time.end=250",
-        "--set",
-        "time.output_times=[250.0]",
-        // One linear solve per step: this scene's balance sits at its round-off level (5.6e-5),
-        // above the refinement's 1e-8, which would add one correction solve to a step.
-        "-fp_mass_balance_tol",
-        "0",
-    ];
+    let mut args = FOUR_FRACTURES_SHORT.to_vec();
+    // One linear solve per step: this scene's balance sits at its round-off level (5.6e-5),
+    // above the refinement's 1e-8, which would add one correction solve to a step.
+    args.extend(["-fp_mass_balance_tol", "0"]);
     args.extend_from_slice(extra);
     krylov_per_step(&run_ok(ranks, &case, &out_dir(name), &args))
 }
@@ -55,17 +47,6 @@ fn frame_option_applies_the_recipe_file() {
         &["-options_file", "petsc-options/poro-fieldsplit-frame.opts"],
     );
     assert_eq!(a, b);
-}
-
-fn assert_one_line_error(o: &std::process::Output, code: i32, needles: &[&str]) {
-    let stderr = String::from_utf8_lossy(&o.stderr).to_string();
-    assert_eq!(o.status.code(), Some(code), "stderr: {stderr}");
-    assert!(!stderr.contains("panicked"), "panic: {stderr}");
-    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
-    assert_eq!(lines.len(), 1, "one line: {stderr}");
-    for n in needles {
-        assert!(stderr.contains(n), "`{n}` missing: {stderr}");
-    }
 }
 
 /// A bad `-fp_fracture_frame_pc` is a one-line input error naming the option and the value.

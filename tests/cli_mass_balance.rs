@@ -16,17 +16,6 @@ use common::*;
 
 const CONVERGED: &[&str] = CONVERGED_BALANCE;
 
-fn balance(s: &serde_json::Value) -> [f64; 5] {
-    [
-        "mass_balance_max_rel",
-        "mass_balance_floor_rel",
-        "mass_balance_explained",
-        "mass_balance_cells_above_1e-12",
-        "mass_balance_global_rel",
-    ]
-    .map(|k| num(s, &["qoi", k]))
-}
-
 fn check(label: &str, s: &serde_json::Value, assert_explained: bool) {
     if !assert_explained {
         let [rel, above, global] = [
@@ -38,15 +27,7 @@ fn check(label: &str, s: &serde_json::Value, assert_explained: bool) {
         println!("{label}: max |R_i|/S_i {rel:.2e}, cell-steps above 1e-12: {above}, max|R|/max S {global:.2e}");
         return;
     }
-    let [rel, floor, explained, above, global] = balance(s);
-    println!(
-        "{label}: max |R_i|/S_i {rel:.2e}, floor max Q_i/S_i {floor:.2e}, max |R_i|/(1e-12 S_i + Q_i) {explained:.2}, cell-steps above 1e-12: {above}, max|R|/max S {global:.2e}"
-    );
-    assert!(explained <= 1.0, "{label}: {explained}");
-    // Where the unknowns resolve 1e-12 everywhere, every cell meets 1e-12.
-    if floor <= 1e-13 {
-        assert!(rel <= 1e-12, "{label}: {rel:e}");
-    }
+    assert_balance_resolved(label, s);
 }
 
 #[test]

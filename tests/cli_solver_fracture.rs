@@ -7,19 +7,10 @@ use common::*;
 /// Krylov iterations per step of the four-fractures scene, h = 0.3, three steps, with `extra`.
 fn four_fractures(name: &str, extra: &[&str]) -> Vec<f64> {
     let case = repo().join("cases/four-fractures-conductive.toml");
-    let mut args = SHORT.to_vec();
+    let mut args = FOUR_FRACTURES_SHORT.to_vec();
     args.extend_from_slice(extra);
     krylov_per_step(&run_ok(1, &case, &out_dir(name), &args))
 }
-
-const SHORT: [&str; 6] = [
-    "--set",
-    "mesh.size=0.3",
-    "--set",
-    "time.end=250",
-    "--set",
-    "time.output_times=[250.0]",
-];
 
 /// Two V-cycles per application on "u" need fewer FGMRES iterations than one on every step
 /// after the undrained one (one V-cycle is the weak part on this scene; see docs/performance.md).
@@ -48,13 +39,7 @@ fn bad_fixed_stress_scale_is_an_input_error() {
     for bad in ["abc", "-1"] {
         let out = out_dir(&format!("fs_bad_{bad}"));
         let o = run(1, &case, &out, &["-fp_fixed_stress_scale", bad]);
-        let stderr = String::from_utf8_lossy(&o.stderr).to_string();
-        assert_eq!(o.status.code(), Some(2), "stderr: {stderr}");
-        assert!(!stderr.contains("panicked"), "panic: {stderr}");
-        let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
-        assert_eq!(lines.len(), 1, "one line: {stderr}");
-        assert!(stderr.contains("-fp_fixed_stress_scale"), "{stderr}");
-        assert!(stderr.contains(bad), "{stderr}");
+        assert_one_line_error(&o, 2, &["-fp_fixed_stress_scale", bad]);
     }
 }
 

@@ -195,21 +195,7 @@ fn every_stress_case_balances_to_the_resolution_of_its_unknowns() {
             &out_dir(&format!("stress_resolved_{name}")),
             CONVERGED_BALANCE,
         );
-        let [rel, floor, explained, global] = [
-            "mass_balance_max_rel",
-            "mass_balance_floor_rel",
-            "mass_balance_explained",
-            "mass_balance_global_rel",
-        ]
-        .map(|k| num(&s, &["qoi", k]));
-        println!(
-            "{name}: max |R_i|/S_i {rel:.2e}, floor max Q_i/S_i {floor:.2e}, max |R_i|/(1e-12 S_i + Q_i) {explained:.2}, max|R|/max S {global:.2e}"
-        );
-        assert!(explained <= 1.0, "{name}: {explained}");
-        // Where the unknowns resolve 1e-12 everywhere (slivers), every cell meets it strictly.
-        if floor <= 1e-13 {
-            assert!(rel <= 1e-12, "{name}: {rel:e}");
-        }
+        assert_balance_resolved(&name, &s);
     }
 }
 
@@ -242,9 +228,7 @@ fn mass_balance_refinement_repairs_a_huge_step() {
         &out_dir("refine_bad"),
         &["-fp_mass_balance_tol", "abc"],
     );
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("-fp_mass_balance_tol"), "{stderr}");
+    assert_one_line_error(&o, 2, &["-fp_mass_balance_tol", "abc"]);
 }
 
 #[test]
@@ -280,12 +264,11 @@ fn sliver_mesh_with_circumcentres_is_refused_clearly() {
         &out_dir("stress_slivers_circ"),
         &["--set", "flow.cell_centre=circumcentre"],
     );
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
-    for part in ["slivers.toml", "not Delaunay", "cell_centre = \"centroid\""] {
-        assert!(stderr.contains(part), "`{part}` not in {stderr}");
-    }
+    assert_one_line_error(
+        &o,
+        2,
+        &["slivers.toml", "not Delaunay", "cell_centre = \"centroid\""],
+    );
 }
 
 /// Extremes over every fracture VTU of a [`check`] run: (min opening, max opening, max |pf - pf0|).

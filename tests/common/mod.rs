@@ -164,3 +164,51 @@ pub fn krylov_per_step(s: &serde_json::Value) -> Vec<f64> {
         .map(|v| v.as_f64().expect("a number"))
         .collect()
 }
+
+/// Asserts a failed run with exit code `code` whose stderr is one non-empty line, no panic, that
+/// contains every one of `needles`.
+pub fn assert_one_line_error(o: &Output, code: i32, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(code), "stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line: {stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "`{n}` missing: {stderr}");
+    }
+}
+
+/// The local mass-balance figures of a run with `-fp_mass_balance`: largest |R_i|/S_i, floor
+/// Q_i/S_i, |R_i|/(1e-12 S_i + Q_i), cell-steps above 1e-12, max|R|/max S. Printed with `label`,
+/// and asserted: every cell balances to 1e-12 of its terms or to the resolution of its unknowns
+/// (`explained <= 1`), and to 1e-12 strictly where the unknowns resolve it everywhere.
+pub fn assert_balance_resolved(label: &str, s: &serde_json::Value) -> [f64; 5] {
+    let b = [
+        "mass_balance_max_rel",
+        "mass_balance_floor_rel",
+        "mass_balance_explained",
+        "mass_balance_cells_above_1e-12",
+        "mass_balance_global_rel",
+    ]
+    .map(|k| num(s, &["qoi", k]));
+    let [rel, floor, explained, above, global] = b;
+    println!(
+        "{label}: max |R_i|/S_i {rel:.2e}, floor max Q_i/S_i {floor:.2e}, max |R_i|/(1e-12 S_i + Q_i) {explained:.2}, cell-steps above 1e-12: {above}, max|R|/max S {global:.2e}"
+    );
+    assert!(explained <= 1.0, "{label}: {explained}");
+    if floor <= 1e-13 {
+        assert!(rel <= 1e-12, "{label}: {rel:e}");
+    }
+    b
+}
+
+/// The coupled four-fractures scene shortened for tests: h = 0.3 (6.6k triangles), steps to
+/// t = 250 s (t = 0, 100 s, 250 s).
+pub const FOUR_FRACTURES_SHORT: [&str; 6] = [
+    "--set",
+    "mesh.size=0.3",
+    "--set",
+    "time.end=250",
+    "--set",
+    "time.output_times=[250.0]",
+];
