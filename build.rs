@@ -17,6 +17,7 @@ fn main() {
     println!("cargo:rerun-if-changed=src/petsc/c/shim.h");
     println!("cargo:rerun-if-changed=src/petsc/c/shim.c");
     println!("cargo:rerun-if-changed=src/petsc/c/frame_pc.c");
+    println!("cargo:rerun-if-changed=src/petsc/c/sa_pc.c");
     println!("cargo:rerun-if-env-changed=PETSC_DIR");
     println!("cargo:rerun-if-env-changed=PETSC_ARCH");
 
@@ -109,6 +110,7 @@ fn main() {
     build
         .file("src/petsc/c/shim.c")
         .file("src/petsc/c/frame_pc.c")
+        .file("src/petsc/c/sa_pc.c")
         .warnings(true);
     for i in &includes {
         build.include(i);

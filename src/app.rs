@@ -1069,11 +1069,15 @@ const NEWTON_DEFAULTS: &str = "-snes_type newtonls
 ";
 
 /// The recipe a scene uses by default.
-fn default_recipe(mech: bool, flow: bool) -> &'static str {
-    match (mech, flow) {
-        (true, false) => "mechanics-amg",
-        (false, true) => "flow-default",
-        _ => "poro-fieldsplit",
+/// The built-in recipe of a scene; `fracture_sa`: the scene has split-node fractures and mechanics,
+/// and `-fp_fracture_sa` is not 0 (fracture-aware smoothed aggregation on the displacements).
+fn default_recipe(mech: bool, flow: bool, fracture_sa: bool) -> &'static str {
+    match (mech, flow, fracture_sa) {
+        (true, false, false) => "mechanics-amg",
+        (true, false, true) => "mechanics-sa",
+        (false, true, _) => "flow-default",
+        (_, _, false) => "poro-fieldsplit",
+        (_, _, true) => "poro-fieldsplit-sa",
     }
 }
 
@@ -1252,7 +1256,9 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     let system = System::with_fracture_mechanics(mesh, &dofs, &part, rank, mech, flow, fmech);
 
     // PETSc objects.
-    let recipe = default_recipe(mech_on, flow_on);
+    let fracture_sa =
+        mech_on && system.fmech.is_some() && solver::sa::enabled().map_err(AppError::Input)?;
+    let recipe = default_recipe(mech_on, flow_on, fracture_sa);
     if nonlinear {
         // Nonlinear physics (cubic law from the opening, contact): Newton with a backtracking line
         // search instead of the recipes' single linear solve; the user's options still win.
@@ -1431,6 +1437,15 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         let d = dirichlet.as_deref();
         solver::frame::install(world, mesh, fm, &dofs, &part, frame_band, d)
             .map_err(AppError::Run)?;
+    }
+    if mech_on && Options::names_pc_type("fpsa")? {
+        // The aggregates of PC type fpsa (solver/sa.rs), only when some option asks for that PC.
+        let limits = solver::sa::limits().map_err(AppError::Input)?;
+        let sizes =
+            solver::sa::install(world, mesh, &dofs, &part, limits).map_err(AppError::Run)?;
+        if rank == 0 && Options::has("-fp_sa_view")? {
+            println!("fpsa: unknowns per level {sizes:?}");
+        }
     }
     let mut snes = Snes::new(world, "", Box::new(callbacks), &r, &jac)?;
     snes.set_from_options()?;

@@ -17,11 +17,17 @@ fn four_fractures(ranks: usize, name: &str, extra: &[&str]) -> Vec<f64> {
 }
 
 /// On 1 and 2 ranks the frame preconditioner needs at most 22 FGMRES iterations per step (measured:
-/// 20, 12, 14 on 1 rank, 20, 12, 15 on 2) and fewer than half of the default's (47, 39, 46).
+/// 20, 12, 14 on 1 rank, 20, 12, 15 on 2) and fewer than half of BoomerAMG's on "u" (47, 39, 46;
+/// `-fp_fracture_sa 0`, the default before the fracture-aware aggregation, which it is compared to
+/// in tests/cli_fracture_sa.rs).
 #[test]
 fn frame_preconditioner_cuts_the_iterations_on_1_and_2_ranks() {
     for ranks in [1, 2] {
-        let base = four_fractures(ranks, &format!("frame_default_{ranks}"), &[]);
+        let base = four_fractures(
+            ranks,
+            &format!("frame_default_{ranks}"),
+            &["-fp_fracture_sa", "0"],
+        );
         let frame = four_fractures(
             ranks,
             &format!("frame_on_{ranks}"),

@@ -12,11 +12,12 @@ fn four_fractures(name: &str, extra: &[&str]) -> Vec<f64> {
     krylov_per_step(&run_ok(1, &case, &out_dir(name), &args))
 }
 
-/// Two V-cycles per application on "u" need fewer FGMRES iterations than one on every step
-/// after the undrained one (one V-cycle is the weak part on this scene; see docs/performance.md).
+/// Two BoomerAMG V-cycles per application on "u" need fewer FGMRES iterations than one on every
+/// step after the undrained one (one V-cycle is the weak part with BoomerAMG on this scene, whose
+/// default is now the fracture-aware aggregation; see docs/performance.md).
 #[test]
 fn two_v_cycles_on_u_cut_the_iterations_of_the_four_fractures_scene() {
-    let k1 = four_fractures("ff_default", &[]);
+    let k1 = four_fractures("ff_default", &["-fp_fracture_sa", "0"]);
     let k2 = four_fractures(
         "ff_2v",
         &["-options_file", "petsc-options/poro-fieldsplit-2v.opts"],

@@ -47,6 +47,7 @@ impl Petsc {
             call!(fp_push_return_error_handler())?;
         }
         super::frame::register()?;
+        super::frame::register_sa()?;
         // SAFETY: pure queries of compile-time constants of the linked library.
         let (real, isize) = unsafe { (sys::fp_scalar_is_real_double(), sys::fp_int_size()) };
         if real != 1 || isize != 4 {
@@ -68,6 +69,7 @@ impl Petsc {
 impl Drop for Petsc {
     fn drop(&mut self) {
         super::frame::clear_frame_rotation();
+        super::frame::clear_sa_tentative();
         // SAFETY: all PETSc objects were dropped before this guard (documented contract); MPI is still up
         // because rsmpi's universe outlives this guard.
         unsafe {

@@ -69,6 +69,52 @@ impl Mat {
         }
     }
 
+    /// A distributed AIJ matrix with `local_rows` x `local_cols` on this rank (type `aij`, not from
+    /// the options database: an operator of fracporo's own, e.g. a prolongator). `d_nnz[r]` /
+    /// `o_nnz[r]` count the non-zeros of local row r inside / outside the diagonal block.
+    pub fn new_rect<C: AsRaw<Raw = mpi::ffi::MPI_Comm>>(
+        comm: &C,
+        local_rows: usize,
+        local_cols: usize,
+        d_nnz: &[Int],
+        o_nnz: &[Int],
+    ) -> Result<Mat> {
+        assert_eq!(d_nnz.len(), local_rows);
+        assert_eq!(o_nnz.len(), local_rows);
+        let mut a: sys::Mat = std::ptr::null_mut();
+        let aij = CString::new("aij").unwrap_or_default();
+        // SAFETY: valid communicator and out-pointers; PETSc copies the nnz arrays.
+        unsafe {
+            call!(MatCreate(comm.as_raw(), &mut a))?;
+            let m = Mat {
+                raw: a,
+                owned: true,
+            };
+            call!(MatSetSizes(
+                m.raw,
+                local_rows as Int,
+                local_cols as Int,
+                sys::PETSC_DETERMINE as Int,
+                sys::PETSC_DETERMINE as Int
+            ))?;
+            call!(MatSetType(m.raw, aij.as_ptr()))?;
+            call!(MatXAIJSetPreallocation(
+                m.raw,
+                1,
+                d_nnz.as_ptr(),
+                o_nnz.as_ptr(),
+                std::ptr::null(),
+                std::ptr::null()
+            ))?;
+            call!(MatSetOption(
+                m.raw,
+                sys::MAT_NEW_NONZERO_ALLOCATION_ERR,
+                to_bool(true)
+            ))?;
+            Ok(m)
+        }
+    }
+
     pub(crate) fn borrowed(raw: sys::Mat) -> Mat {
         Mat { raw, owned: false }
     }

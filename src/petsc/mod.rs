@@ -17,7 +17,7 @@ mod options;
 mod snes;
 mod vec;
 
-pub use frame::set_frame_rotation;
+pub use frame::{set_frame_rotation, set_sa_tentative};
 pub use init::Petsc;
 pub use ksp::compose_near_null_space;
 pub use ksp::{Ksp, Pc};

@@ -2,6 +2,7 @@
 //! the PETSc-free residual/Jacobian of [`crate::system`], the solver recipes and the field splits.
 
 pub mod frame;
+pub mod sa;
 
 use crate::petsc::{self, CallbackError, IndexSet, Mat, Options, Scatter, SnesCallbacks, Vector};
 use crate::system::{MatSink, StepInfo, System, VecSink};
@@ -33,6 +34,14 @@ pub const RECIPES: &[(&str, &str)] = &[
     (
         "poro-fieldsplit",
         include_str!("../../petsc-options/poro-fieldsplit.opts"),
+    ),
+    (
+        "mechanics-sa",
+        include_str!("../../petsc-options/mechanics-sa.opts"),
+    ),
+    (
+        "poro-fieldsplit-sa",
+        include_str!("../../petsc-options/poro-fieldsplit-sa.opts"),
     ),
     (
         "poro-direct",

@@ -22,4 +22,7 @@ int fp_int_size(void);
 /* PC type "fpframe" (frame_pc.c): registration, and the rotation it uses (NULL releases it). */
 PetscErrorCode fp_frame_register(void);
 PetscErrorCode fp_frame_set_rotation(Mat R);
+/* PC type "fpsa" (sa_pc.c): registration, and the tentative prolongators it uses (n = 0 releases). */
+PetscErrorCode fp_sa_register(void);
+PetscErrorCode fp_sa_set_tentative(PetscInt n, Mat *T);
 #endif
