@@ -88,16 +88,8 @@ fn fpframe_without_fractures_is_a_clear_error() {
 #[test]
 fn the_rotation_is_built_only_when_fpframe_is_chosen() {
     let case = repo().join("cases/four-fractures-conductive.toml");
-    let base = [
-        "--set",
-        "mesh.size=0.6",
-        "--set",
-        "time.end=100",
-        "--set",
-        "time.output_times=[100.0]",
-        "-fpframe_mat_view",
-        "::ascii_info",
-    ];
+    let mut base = FOUR_FRACTURES_TINY.to_vec();
+    base.extend(["-fpframe_mat_view", "::ascii_info"]);
     for (name, extra, built) in [
         ("frame_view_default", &[][..], false),
         (

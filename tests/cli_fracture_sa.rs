@@ -177,16 +177,8 @@ fn fracture_sa_hierarchy_is_built_once_in_a_linear_scene() {
 #[test]
 fn fracture_sa_input_errors() {
     let ff = repo().join("cases/four-fractures-conductive.toml");
-    let small = [
-        "--set",
-        "mesh.size=0.6",
-        "--set",
-        "time.end=100",
-        "--set",
-        "time.output_times=[100.0]",
-    ];
     let with = |extra: &[&'static str]| -> Vec<&'static str> {
-        let mut a = small.to_vec();
+        let mut a = FOUR_FRACTURES_TINY.to_vec();
         a.extend_from_slice(extra);
         a
     };

@@ -11,6 +11,53 @@ pub struct Mat {
 }
 
 impl Mat {
+    /// An empty distributed matrix of `rows` x `cols` local rows and columns (type not set yet).
+    fn created<C: AsRaw<Raw = mpi::ffi::MPI_Comm>>(
+        comm: &C,
+        rows: usize,
+        cols: usize,
+    ) -> Result<Mat> {
+        let mut a: sys::Mat = std::ptr::null_mut();
+        // SAFETY: valid communicator and out-pointer; the Mat is owned (destroyed on drop) as soon as
+        // it exists.
+        unsafe {
+            call!(MatCreate(comm.as_raw(), &mut a))?;
+            let m = Mat {
+                raw: a,
+                owned: true,
+            };
+            call!(MatSetSizes(
+                m.raw,
+                rows as Int,
+                cols as Int,
+                sys::PETSC_DETERMINE as Int,
+                sys::PETSC_DETERMINE as Int
+            ))?;
+            Ok(m)
+        }
+    }
+
+    /// Exact preallocation (`d_nnz` / `o_nnz` per local block row, copied by PETSc); any entry
+    /// outside it is an error instead of a silent reallocation.
+    fn preallocate(&mut self, block_size: usize, d_nnz: &[Int], o_nnz: &[Int]) -> Result<()> {
+        // SAFETY: valid Mat with sizes and type set; the arrays have one entry per local block row.
+        unsafe {
+            call!(MatXAIJSetPreallocation(
+                self.raw,
+                block_size as Int,
+                d_nnz.as_ptr(),
+                o_nnz.as_ptr(),
+                std::ptr::null(),
+                std::ptr::null()
+            ))?;
+            call!(MatSetOption(
+                self.raw,
+                sys::MAT_NEW_NONZERO_ALLOCATION_ERR,
+                to_bool(true)
+            ))
+        }
+    }
+
     /// A square distributed matrix with `local_rows` rows (and columns) on this rank. The type comes
     /// from the options database (`-<prefix>mat_type`, default `aij`), so the command line can change it.
     /// `d_nnz[r]` / `o_nnz[r]` count the non-zero (block) columns of local (block) row r inside / outside
@@ -26,24 +73,10 @@ impl Mat {
         assert_eq!(local_rows % block_size, 0);
         assert_eq!(d_nnz.len(), local_rows / block_size);
         assert_eq!(o_nnz.len(), local_rows / block_size);
-        let mut a: sys::Mat = std::ptr::null_mut();
         let p = CString::new(prefix).unwrap_or_default();
-        let n = local_rows as Int;
-        // SAFETY: valid communicator and out-pointers; the nnz arrays have one entry per local block row
-        // and PETSc copies them during preallocation.
+        let mut m = Mat::created(comm, local_rows, local_rows)?;
+        // SAFETY: valid Mat and option strings.
         unsafe {
-            call!(MatCreate(comm.as_raw(), &mut a))?;
-            let m = Mat {
-                raw: a,
-                owned: true,
-            };
-            call!(MatSetSizes(
-                m.raw,
-                n,
-                n,
-                sys::PETSC_DETERMINE as Int,
-                sys::PETSC_DETERMINE as Int
-            ))?;
             if !prefix.is_empty() {
                 call!(MatSetOptionsPrefix(m.raw, p.as_ptr()))?;
             }
@@ -52,21 +85,9 @@ impl Mat {
             super::Options::set_default(&key, "aij")?;
             call!(MatSetFromOptions(m.raw))?;
             call!(MatSetBlockSize(m.raw, block_size as Int))?;
-            call!(MatXAIJSetPreallocation(
-                m.raw,
-                block_size as Int,
-                d_nnz.as_ptr(),
-                o_nnz.as_ptr(),
-                std::ptr::null(),
-                std::ptr::null()
-            ))?;
-            call!(MatSetOption(
-                m.raw,
-                sys::MAT_NEW_NONZERO_ALLOCATION_ERR,
-                to_bool(true)
-            ))?;
-            Ok(m)
         }
+        m.preallocate(block_size, d_nnz, o_nnz)?;
+        Ok(m)
     }
 
     /// A distributed AIJ matrix with `local_rows` x `local_cols` on this rank (type `aij`, not from
@@ -81,38 +102,12 @@ impl Mat {
     ) -> Result<Mat> {
         assert_eq!(d_nnz.len(), local_rows);
         assert_eq!(o_nnz.len(), local_rows);
-        let mut a: sys::Mat = std::ptr::null_mut();
         let aij = CString::new("aij").unwrap_or_default();
-        // SAFETY: valid communicator and out-pointers; PETSc copies the nnz arrays.
-        unsafe {
-            call!(MatCreate(comm.as_raw(), &mut a))?;
-            let m = Mat {
-                raw: a,
-                owned: true,
-            };
-            call!(MatSetSizes(
-                m.raw,
-                local_rows as Int,
-                local_cols as Int,
-                sys::PETSC_DETERMINE as Int,
-                sys::PETSC_DETERMINE as Int
-            ))?;
-            call!(MatSetType(m.raw, aij.as_ptr()))?;
-            call!(MatXAIJSetPreallocation(
-                m.raw,
-                1,
-                d_nnz.as_ptr(),
-                o_nnz.as_ptr(),
-                std::ptr::null(),
-                std::ptr::null()
-            ))?;
-            call!(MatSetOption(
-                m.raw,
-                sys::MAT_NEW_NONZERO_ALLOCATION_ERR,
-                to_bool(true)
-            ))?;
-            Ok(m)
-        }
+        let mut m = Mat::created(comm, local_rows, local_cols)?;
+        // SAFETY: valid Mat and type string.
+        unsafe { call!(MatSetType(m.raw, aij.as_ptr()))? };
+        m.preallocate(1, d_nnz, o_nnz)?;
+        Ok(m)
     }
 
     pub(crate) fn borrowed(raw: sys::Mat) -> Mat {

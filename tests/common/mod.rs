@@ -212,3 +212,14 @@ pub const FOUR_FRACTURES_SHORT: [&str; 6] = [
     "--set",
     "time.output_times=[250.0]",
 ];
+
+/// The coupled four-fractures scene at its smallest for option and error tests: h = 0.6, steps to
+/// t = 100 s (t = 0 and 100 s).
+pub const FOUR_FRACTURES_TINY: [&str; 6] = [
+    "--set",
+    "mesh.size=0.6",
+    "--set",
+    "time.end=100",
+    "--set",
+    "time.output_times=[100.0]",
+];
