@@ -129,15 +129,14 @@ impl Probe {
         Some(self.matrix_bytes()? + 16.0 * self.mat_rows? as f64)
     }
 
-    /// Lower bound of the bytes moved by one preconditioned Krylov iteration: one MatMult; with a
-    /// hypre hierarchy the V-cycle's smoother sweeps (cycle complexity) and one residual per level
+    /// Lower bound of the bytes moved by one preconditioned Krylov iteration: one MatMult; the
+    /// hypre hierarchy's V-cycle smoother sweeps (cycle complexity) and one residual per level
     /// (operator complexity) over matrices of the same bytes per non-zero as the fine AIJ matrix;
-    /// and 10 vectors of the fine size (the Krylov method's dots and updates).
+    /// and 10 vectors of the fine size (the Krylov method's dots and updates). None without hypre's
+    /// complexities (another PC, e.g. `fpsa`, or no `print_statistics`): one MatMult alone would
+    /// understate a multilevel iteration several times over.
     pub fn iteration_bytes(&self) -> Option<f64> {
-        let passes = match (self.amg_cycle_complexity, self.amg_operator_complexity) {
-            (Some(c), Some(o)) => 1.0 + c + o,
-            _ => 1.0,
-        };
+        let passes = 1.0 + self.amg_cycle_complexity? + self.amg_operator_complexity?;
         let aij = 12.0 * self.mat_nonzeros? as f64 + 4.0 * self.mat_rows? as f64;
         Some(self.matrix_bytes()? + (passes - 1.0) * aij + 80.0 * self.mat_rows? as f64)
     }
@@ -352,6 +351,8 @@ MatMult                2 1.0 1.0e-02 1.0 3.83e+07 1.0 0.0e+00 0.0e+00 0.0e+00  3
         };
         assert_eq!(p.matrix_bytes(), Some(8000.0 + 1000.0 + 4.0 * 51.0));
         assert!(Probe::parse("nothing here").matrix_bytes().is_none());
+        // No hypre complexities (fpsa, or no print_statistics): no iteration bound.
+        assert!(p.iteration_bytes().is_none());
     }
 
     #[test]

@@ -392,7 +392,8 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
              and 10 vectors. Bound = bytes x Krylov iterations / triad bandwidth (2-thread \
              bandwidth for 2 ranks); `solve / bound` = KSPSolve time over it; `MatMult / bound` = \
              one MatMult's time over (matrix + 2 vectors) / bandwidth. Empty where the point did not \
-             print the input (no bound for field splits).\n"
+             print the input (no bound without hypre's statistics, e.g. for `fpsa`; for a field \
+             split it is a rough figure from the whole matrix and the \"u\" hierarchy).\n"
         );
         let _ = writeln!(
             m,
