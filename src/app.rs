@@ -1441,10 +1441,12 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     if mech_on && Options::names_pc_type("fpsa")? {
         // The aggregates of PC type fpsa (solver/sa.rs), only when some option asks for that PC.
         let limits = solver::sa::limits().map_err(AppError::Input)?;
+        let t_sa = Instant::now();
         let sizes =
             solver::sa::install(world, mesh, &dofs, &part, limits).map_err(AppError::Run)?;
         if rank == 0 && Options::has("-fp_sa_view")? {
-            println!("fpsa: unknowns per level {sizes:?}");
+            let t = t_sa.elapsed().as_secs_f64();
+            println!("fpsa: unknowns per level {sizes:?}, aggregates built in {t:.3} s");
         }
     }
     let mut snes = Snes::new(world, "", Box::new(callbacks), &r, &jac)?;

@@ -48,24 +48,46 @@ impl Level {
 }
 
 /// A symmetric CSR graph of `n` points from undirected edges (duplicates and loops dropped).
-pub fn graph_from_edges(n: usize, mut edges: Vec<(u32, u32)>) -> (Vec<usize>, Vec<u32>) {
-    let m = edges.len();
-    edges.reserve(m);
-    for k in 0..m {
-        let (a, b) = edges[k];
-        edges.push((b, a));
-    }
-    edges.retain(|&(a, b)| a != b);
-    edges.sort_unstable();
-    edges.dedup();
-    let mut ptr = vec![0usize; n + 1];
-    for &(a, _) in &edges {
-        ptr[a as usize + 1] += 1;
+pub fn graph_from_edges(n: usize, edges: Vec<(u32, u32)>) -> (Vec<usize>, Vec<u32>) {
+    // Bucket both directions by their first point (counting sort), then sort and deduplicate each
+    // point's short list: linear in the edges, where one global sort of 12M pairs at 1M triangles
+    // took most of the set-up.
+    let mut start = vec![0usize; n + 1];
+    for &(a, b) in &edges {
+        if a != b {
+            start[a as usize + 1] += 1;
+            start[b as usize + 1] += 1;
+        }
     }
     for i in 0..n {
-        ptr[i + 1] += ptr[i];
+        start[i + 1] += start[i];
     }
-    (ptr, edges.into_iter().map(|(_, b)| b).collect())
+    let mut fill = start.clone();
+    let mut raw = vec![0u32; start[n]];
+    for &(a, b) in &edges {
+        if a != b {
+            raw[fill[a as usize]] = b;
+            fill[a as usize] += 1;
+            raw[fill[b as usize]] = a;
+            fill[b as usize] += 1;
+        }
+    }
+    drop(edges);
+    let mut ptr = vec![0usize; n + 1];
+    let mut adj = Vec::with_capacity(raw.len() / 2 + 1);
+    for i in 0..n {
+        let list = &mut raw[start[i]..start[i + 1]];
+        list.sort_unstable();
+        let mut last = u32::MAX;
+        for &j in list.iter() {
+            if j != last {
+                adj.push(j);
+                last = j;
+            }
+        }
+        ptr[i + 1] = adj.len();
+    }
+    (ptr, adj)
 }
 
 /// Greedy aggregation of a graph (the three passes of standard aggregation): (1) a point whose
