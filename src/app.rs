@@ -943,17 +943,9 @@ fn rounding_floor(
     Ok(if max_s > 0.0 { qg / max_s } else { 0.0 })
 }
 
-/// A PETSc option holding a number >= 0, `default` when absent.
+/// [`solver::option_f64`], a bad value being an input error.
 fn option_f64(key: &str, default: f64) -> Result<f64, AppError> {
-    match Options::get_string(key)? {
-        None => Ok(default),
-        Some(v) => match v.trim().parse::<f64>() {
-            Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
-            _ => Err(AppError::Input(format!(
-                "PETSc option {key}: `{v}` is not a number >= 0; give e.g. {key} {default}"
-            ))),
-        },
-    }
+    solver::option_f64(key, default).map_err(AppError::Input)
 }
 
 /// Multiplier of the fixed-stress term b^2 / K_dr (PETSc option `-fp_fixed_stress_scale`, default 1).
@@ -1068,7 +1060,6 @@ const NEWTON_DEFAULTS: &str = "-snes_type newtonls
 -snes_max_it 25
 ";
 
-/// The recipe a scene uses by default.
 /// The built-in recipe of a scene; `fracture_sa`: the scene has split-node fractures and mechanics,
 /// and `-fp_fracture_sa` is not 0 (fracture-aware smoothed aggregation on the displacements).
 fn default_recipe(mech: bool, flow: bool, fracture_sa: bool) -> &'static str {

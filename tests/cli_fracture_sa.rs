@@ -90,11 +90,12 @@ fn fracture_sa_on_2_ranks_agrees_with_1_rank() {
 }
 
 /// Mechanics only, the hard part alone (stiff normal springs, free sliding, inclined fractures):
-/// CG needs 16 / 15 iterations with fpsa at h = 0.3 / 0.15 and 42+ with BoomerAMG; same answer.
+/// CG needs 16 / 17 iterations with fpsa at h = 0.3 / 0.15 and 43 with BoomerAMG; same answer.
 #[test]
 fn fracture_sa_on_the_mechanics_alone() {
     let case = repo().join("benches/cases/four-fractures-mechanics.toml");
     let mut its = Vec::new();
+    let mut fine = serde_json::Value::Null;
     for (h, name) in [(0.3, "sa_mech_030"), (0.15, "sa_mech_015")] {
         let size = format!("mesh.size={h}");
         let s = run_ok(1, &case, &out_dir(name), &["--set", &size]);
@@ -103,6 +104,7 @@ fn fracture_sa_on_the_mechanics_alone() {
             Some("mechanics-sa (built-in)")
         );
         its.push(krylov_per_step(&s)[0]);
+        fine = s;
     }
     let amg = run_ok(
         1,
@@ -115,17 +117,11 @@ fn fracture_sa_on_the_mechanics_alone() {
     assert!(its.iter().all(|&k| k <= 18.0), "{its:?}");
     assert!(its[1] <= its[0] + 1.0, "grows: {its:?}");
     assert!(2.0 * its[1] < ka, "{its:?} against BoomerAMG {ka}");
-    let fine = summary(&out_dir_existing("sa_mech_015"));
     let (uf, ua) = (
         num(&fine, &["qoi", "top_uy"]),
         num(&amg, &["qoi", "top_uy"]),
     );
     assert!(rel(uf, ua) < 1e-8, "top_uy {uf} against {ua}");
-}
-
-/// The output directory of an earlier run of this test (not cleared).
-fn out_dir_existing(name: &str) -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name)
 }
 
 /// A linear scene builds the hierarchy once per distinct matrix: with a constant step (growth 1) the

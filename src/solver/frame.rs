@@ -30,21 +30,14 @@ pub const RECIPE: &str = include_str!("../../petsc-options/poro-fieldsplit-frame
 /// Reads `-fp_fracture_frame_pc` (default 0) and, when it is 1 and the scene is coupled with
 /// split-node fractures (`coupled_fractured`), applies [`RECIPE`] as defaults. Call before the
 /// scene's recipe is applied (whose `-fieldsplit_u_pc_type` is a default too). Returns the band
-/// of the rotation (`-fp_fracture_frame_band`, for [`install`]); errors are bad option values.
+/// of the rotation (`-fp_fracture_frame_band K`, default 0: the number of mesh edges over which
+/// it decays away from the fracture copies; for [`install`]); errors are bad option values.
 pub fn configure(coupled_fractured: bool) -> Result<usize, String> {
-    let band = band_option()?;
-    let on = match Options::get_string(KEY).map_err(|e| e.to_string())? {
-        None => false,
-        Some(v) => match v.trim() {
-            "" | "1" | "true" | "yes" | "on" => true,
-            "0" | "false" | "no" | "off" => false,
-            _ => {
-                return Err(format!(
-                    "PETSc option {KEY}: `{v}` is not 0 or 1; give {KEY} 1 (the fracture-frame \"u\" preconditioner, recipe poro-fieldsplit-frame.opts) or {KEY} 0 (the default recipe)"
-                ))
-            }
-        },
-    };
+    let band = super::option_usize("-fp_fracture_frame_band", 0, 0)?;
+    let hint = format!(
+        "{KEY} 1 (the fracture-frame \"u\" preconditioner, recipe poro-fieldsplit-frame.opts) or {KEY} 0 (the default recipe)"
+    );
+    let on = super::option_switch(KEY, false, &hint)?;
     if coupled_fractured && on {
         Options::apply_defaults_text(RECIPE).map_err(|e| e.to_string())?;
     }
@@ -126,18 +119,6 @@ pub fn copy_angles(
 pub fn rotation_block(a: f64) -> [f64; 4] {
     let (s, c) = a.sin_cos();
     [c, -s, s, c]
-}
-
-/// `-fp_fracture_frame_band K` (default 0): the number of mesh edges over which the rotation decays
-/// away from the fracture copies.
-fn band_option() -> Result<usize, String> {
-    let key = "-fp_fracture_frame_band";
-    match Options::get_string(key).map_err(|e| e.to_string())? {
-        None => Ok(0),
-        Some(v) => v.trim().parse::<usize>().map_err(|_| {
-            format!("PETSc option {key}: `{v}` is not a whole number >= 0; give e.g. {key} 0")
-        }),
-    }
 }
 
 /// Builds `R` in the numbering of the "u" split (each rank's owned u DOFs, contiguous, in rank

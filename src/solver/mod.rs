@@ -529,6 +529,48 @@ impl SnesCallbacks for Callbacks<'_> {
     }
 }
 
+/// A PETSc option holding a number >= 0, `default` when absent; a bad value is an error naming
+/// the option and the value.
+pub fn option_f64(key: &str, default: f64) -> Result<f64, String> {
+    match Options::get_string(key).map_err(|e| e.to_string())? {
+        None => Ok(default),
+        Some(v) => match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() && x >= 0.0 => Ok(x),
+            _ => Err(format!(
+                "PETSc option {key}: `{v}` is not a number >= 0; give e.g. {key} {default}"
+            )),
+        },
+    }
+}
+
+/// A PETSc option holding a whole number >= `min`, `default` when absent.
+pub fn option_usize(key: &str, default: usize, min: usize) -> Result<usize, String> {
+    match Options::get_string(key).map_err(|e| e.to_string())? {
+        None => Ok(default),
+        Some(v) => match v.trim().parse::<usize>() {
+            Ok(n) if n >= min => Ok(n),
+            _ => Err(format!(
+                "PETSc option {key}: `{v}` is not a whole number >= {min}; give e.g. {key} {default}"
+            )),
+        },
+    }
+}
+
+/// A PETSc on/off option (`1`, `true`, `yes`, `on` or no value; `0`, `false`, `no`, `off`),
+/// `default` when absent. A bad value is an error: "is not 0 or 1; give `hint`".
+pub fn option_switch(key: &str, default: bool, hint: &str) -> Result<bool, String> {
+    match Options::get_string(key).map_err(|e| e.to_string())? {
+        None => Ok(default),
+        Some(v) => match v.trim() {
+            "" | "1" | "true" | "yes" | "on" => Ok(true),
+            "0" | "false" | "no" | "off" => Ok(false),
+            _ => Err(format!(
+                "PETSc option {key}: `{v}` is not 0 or 1; give {hint}"
+            )),
+        },
+    }
+}
+
 /// Applies a recipe's options as defaults (the user's options win).
 pub fn apply_recipe(name: &str) -> Result<(), String> {
     let text = recipe(name).ok_or_else(|| format!("unknown solver recipe `{name}`"))?;

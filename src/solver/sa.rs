@@ -20,7 +20,7 @@
 
 use crate::dof::DofMap;
 use crate::partition::Partition;
-use crate::petsc::{self, Int, Mat, Options};
+use crate::petsc::{self, Int, Mat};
 use mpi::topology::SimpleCommunicator;
 
 /// The points of one level: the unknowns of each point (local indices of the level) with their
@@ -135,21 +135,21 @@ pub fn aggregate(adj_ptr: &[usize], adj: &[u32]) -> (Vec<u32>, usize) {
 
 /// The tentative prolongator of `level` for aggregation `agg` (`n_agg` aggregates): per aggregate,
 /// an orthonormal basis Q of its near-null-space rows (modified Gram-Schmidt, twice; columns that
-/// are dependent to 1e-10 are dropped) and R = Q^T B. Returns the columns of each aggregate
-/// (`col_ptr`, local coarse indices are `col_ptr[a]..col_ptr[a + 1]`), the value rows of T (for
-/// each local unknown of the level, its values in its aggregate's columns) and the coarse level
-/// (points = aggregates, near-null space = R, graph from the level's graph).
-pub fn tentative(level: &Level, agg: &[u32], n_agg: usize) -> (Vec<usize>, Vec<Vec<f64>>, Level) {
+/// are dependent to 1e-10 are dropped) and R = Q^T B. Returns the rows of T, one per local unknown
+/// of the level (its first local coarse column and its values in consecutive columns from there:
+/// the columns of its aggregate), and the coarse level (points = aggregates, whose unknowns are
+/// the columns, `coarse.dof_ptr[a]..coarse.dof_ptr[a + 1]`; near-null space = R; graph from the
+/// level's graph).
+pub fn tentative(level: &Level, agg: &[u32], n_agg: usize) -> (Vec<(usize, Vec<f64>)>, Level) {
     // Unknowns of each aggregate, in point order.
     let mut members: Vec<Vec<usize>> = vec![Vec::new(); n_agg];
     for p in 0..level.num_points() {
         members[agg[p] as usize].push(p);
     }
-    let mut col_ptr = vec![0usize; n_agg + 1];
-    let mut rows: Vec<Vec<f64>> = vec![Vec::new(); level.num_dofs()];
+    let mut rows: Vec<(usize, Vec<f64>)> = vec![(0, Vec::new()); level.num_dofs()];
     let mut dof_ptr = vec![0usize];
     let mut b_coarse: Vec<[f64; 3]> = Vec::new();
-    for (a, pts) in members.iter().enumerate() {
+    for pts in &members {
         let slots: Vec<usize> = pts
             .iter()
             .flat_map(|&p| level.dof_ptr[p]..level.dof_ptr[p + 1])
@@ -172,10 +172,9 @@ pub fn tentative(level: &Level, agg: &[u32], n_agg: usize) -> (Vec<usize>, Vec<V
                 q.push(v);
             }
         }
-        let r = q.len();
-        col_ptr[a + 1] = col_ptr[a] + r;
+        let first = dof_ptr.last().copied().unwrap_or(0);
         for (i, &s) in slots.iter().enumerate() {
-            rows[s] = q.iter().map(|qk| qk[i]).collect();
+            rows[level.dofs[s]] = (first, q.iter().map(|qk| qk[i]).collect());
         }
         for qk in &q {
             let mut row = [0.0; 3];
@@ -184,12 +183,7 @@ pub fn tentative(level: &Level, agg: &[u32], n_agg: usize) -> (Vec<usize>, Vec<V
             }
             b_coarse.push(row);
         }
-        dof_ptr.push(dof_ptr.last().copied().unwrap_or(0) + r);
-    }
-    // Local unknown index of each slot of the level (the value rows are per slot, in slot order).
-    let mut by_dof = vec![Vec::new(); level.num_dofs()];
-    for (s, row) in rows.into_iter().enumerate() {
-        by_dof[level.dofs[s]] = row;
+        dof_ptr.push(first + q.len());
     }
     let mut edges = Vec::new();
     for p in 0..level.num_points() {
@@ -209,7 +203,7 @@ pub fn tentative(level: &Level, agg: &[u32], n_agg: usize) -> (Vec<usize>, Vec<V
         adj_ptr,
         adj,
     };
-    (col_ptr, by_dof, coarse)
+    (rows, coarse)
 }
 
 /// Level 0: the owned node copies of the split `mesh` whose two unknowns are owned u unknowns,
@@ -278,41 +272,24 @@ pub fn finest_level(
 /// (`mechanics-amg`, `poro-fieldsplit`).
 pub fn enabled() -> Result<bool, String> {
     const KEY: &str = "-fp_fracture_sa";
-    match Options::get_string(KEY).map_err(|e| e.to_string())? {
-        None => Ok(true),
-        Some(v) => match v.trim() {
-            "" | "1" | "true" | "yes" | "on" => Ok(true),
-            "0" | "false" | "no" | "off" => Ok(false),
-            _ => Err(format!(
-                "PETSc option {KEY}: `{v}` is not 0 or 1; give {KEY} 0 (BoomerAMG on the displacements) or {KEY} 1 (fracture-aware smoothed aggregation, the default for scenes with fractures)"
-            )),
-        },
-    }
+    let hint = format!(
+        "{KEY} 0 (BoomerAMG on the displacements) or {KEY} 1 (fracture-aware smoothed aggregation, the default for scenes with fractures)"
+    );
+    super::option_switch(KEY, true, &hint)
 }
 
 /// `-fp_sa_max_coarse N` (default 400): stop coarsening when the level has at most N unknowns in
 /// all; `-fp_sa_max_levels L` (default 12).
 pub fn limits() -> Result<(usize, usize), String> {
-    let get = |key: &str, default: usize, min: usize| -> Result<usize, String> {
-        match Options::get_string(key).map_err(|e| e.to_string())? {
-            None => Ok(default),
-            Some(v) => match v.trim().parse::<usize>() {
-                Ok(n) if n >= min => Ok(n),
-                _ => Err(format!(
-                    "PETSc option {key}: `{v}` is not a whole number >= {min}; give e.g. {key} {default}"
-                )),
-            },
-        }
-    };
     Ok((
-        get("-fp_sa_max_coarse", 400, 1)?,
-        get("-fp_sa_max_levels", 12, 2)?,
+        super::option_usize("-fp_sa_max_coarse", 400, 1)?,
+        super::option_usize("-fp_sa_max_levels", 12, 2)?,
     ))
 }
 
-/// Builds (for the limits of [`limits`]) the tentative prolongators of the owned u unknowns (numbering of the "u" split: each
-/// rank's owned u unknowns, contiguous, in rank order) and hands them to the `fpsa` PC type.
-/// Returns the global number of unknowns per level, finest first.
+/// Builds, within the limits of [`limits`], the tentative prolongators of the owned u unknowns
+/// (numbering of the "u" split: each rank's owned u unknowns, contiguous, in rank order) and hands
+/// them to the `fpsa` PC type. Returns the global number of unknowns per level, finest first.
 pub fn install(
     world: &SimpleCommunicator,
     mesh: &crate::mesh::Mesh,
@@ -349,29 +326,19 @@ pub fn install(
         if points_after == points_before {
             break;
         }
-        let (col_ptr, rows, coarse) = tentative(&level, &agg, n_agg);
+        let (rows, coarse) = tentative(&level, &agg, n_agg);
         let ccounts = gather(coarse.num_dofs());
         let row0: usize = counts[..rank].iter().sum();
         let col0: usize = ccounts[..rank].iter().sum();
-        let d_nnz: Vec<Int> = rows.iter().map(|r| r.len() as Int).collect();
+        let d_nnz: Vec<Int> = rows.iter().map(|(_, v)| v.len() as Int).collect();
         let o_nnz = vec![0 as Int; rows.len()];
         let mut t = Mat::new_rect(world, level.num_dofs(), coarse.num_dofs(), &d_nnz, &o_nnz)
             .map_err(pe)?;
-        // The aggregate of each local unknown, for its columns.
-        let mut agg_of_dof = vec![0u32; level.num_dofs()];
-        for (p, &a) in agg.iter().enumerate() {
-            for s in level.dof_ptr[p]..level.dof_ptr[p + 1] {
-                agg_of_dof[level.dofs[s]] = a;
-            }
-        }
-        for (i, vals) in rows.iter().enumerate() {
+        for (i, (first, vals)) in rows.iter().enumerate() {
             if vals.is_empty() {
                 continue;
             }
-            let a = agg_of_dof[i] as usize;
-            let cols: Vec<Int> = (col_ptr[a]..col_ptr[a + 1])
-                .map(|c| (col0 + c) as Int)
-                .collect();
+            let cols: Vec<Int> = (0..vals.len()).map(|k| (col0 + first + k) as Int).collect();
             t.add_values(&[(row0 + i) as Int], &cols, vals)
                 .map_err(pe)?;
         }
@@ -455,17 +422,18 @@ mod tests {
     fn tentative_prolongator_is_orthonormal_and_reproduces_the_near_null_space() {
         let level = line_level(10);
         let (agg, na) = aggregate(&level.adj_ptr, &level.adj);
-        let (col_ptr, rows, coarse) = tentative(&level, &agg, na);
-        let nc = col_ptr[na];
-        assert_eq!(coarse.num_dofs(), nc);
-        // Dense T from the rows.
+        let (rows, coarse) = tentative(&level, &agg, na);
+        let nc = coarse.num_dofs();
+        // Dense T from the rows; each unknown's columns are those of its aggregate.
         let mut t = vec![vec![0.0; nc]; level.num_dofs()];
         for (p, &a) in agg.iter().enumerate() {
-            let a = a as usize;
+            let cols = coarse.dof_ptr[a as usize]..coarse.dof_ptr[a as usize + 1];
             for s in level.dof_ptr[p]..level.dof_ptr[p + 1] {
                 let d = level.dofs[s];
-                for (k, c) in (col_ptr[a]..col_ptr[a + 1]).enumerate() {
-                    t[d][c] = rows[d][k];
+                let (first, vals) = &rows[d];
+                assert_eq!(*first..first + vals.len(), cols, "unknown {d}");
+                for (k, v) in vals.iter().enumerate() {
+                    t[d][first + k] = *v;
                 }
             }
         }
@@ -487,7 +455,8 @@ mod tests {
         // On a line the three modes span 3 columns per aggregate of two or more points.
         for a in 0..na {
             let pts = agg.iter().filter(|&&x| x as usize == a).count();
-            assert_eq!(col_ptr[a + 1] - col_ptr[a], if pts >= 2 { 3 } else { 2 });
+            let cols = coarse.dof_ptr[a + 1] - coarse.dof_ptr[a];
+            assert_eq!(cols, if pts >= 2 { 3 } else { 2 });
         }
         // The coarse graph joins neighbouring aggregates only.
         assert_eq!(coarse.num_points(), na);
