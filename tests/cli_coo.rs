@@ -1,9 +1,9 @@
 //! Jacobian assembly through PETSc's COO interface (`solver::coo`, issue 6) against the
 //! `MatSetValues` path (`-fp_assembly_setvalues`): same iterations and results, on 1 and 2 ranks;
 //! the pattern is recorded once per run unless it changes (forced here by
-//! `-fp_assembly_coo_rebuild`, the fallback path); by default nonlinear scenes use COO from the
-//! first assembly and linear ones from the fourth; matrix types without native COO assembly
-//! (`-mat_type baij`) take the `MatSetValues` path.
+//! `-fp_assembly_coo_rebuild`, the fallback path); matrix types without native COO assembly
+//! (`-mat_type baij`) take the `MatSetValues` path. (The default is direct assembly:
+//! tests/cli_direct.rs.)
 
 mod common;
 use common::*;
@@ -100,10 +100,9 @@ type Case<'a> = (&'a str, &'a str, &'a [&'a str], &'a [&'a str], usize);
 const FOUR_FRACTURES: [&str; 3] = ["mesh.size=0.3", "time.end=250", "time.output_times=[250.0]"];
 
 /// The coupled scene with split-node fractures and the fixed-stress matrix on 1 and 2 ranks, a
-/// nonlinear one (cubic law: a Jacobian per Newton iteration, COO by default) and a
-/// mechanics-only one (block size 2) on 1 rank: COO assembly (`-fp_assembly_coo` where the
-/// default would not use it) reproduces the `MatSetValues` runs, recording its pattern once (two
-/// preallocations with the fixed-stress matrix, one without).
+/// nonlinear one (cubic law: a Jacobian per Newton iteration) and a mechanics-only one (block
+/// size 2) on 1 rank: COO assembly (`-fp_assembly_coo`) reproduces the `MatSetValues` runs,
+/// recording its pattern once (two preallocations with the fixed-stress matrix, one without).
 #[test]
 fn coo_assembly_reproduces_the_set_values_runs() {
     let force: &[&str] = &["-fp_assembly_coo"];
@@ -115,7 +114,7 @@ fn coo_assembly_reproduces_the_set_values_runs() {
             force,
             2,
         ),
-        ("cases/cubic-law-injection.toml", "cubic", &[], &[], 2),
+        ("cases/cubic-law-injection.toml", "cubic", &[], force, 2),
         (
             "cases/elastic-mms.toml",
             "emms",
@@ -197,38 +196,6 @@ fn re_recorded_patterns_give_the_same_run() {
             &format!("rebuild on {ranks} rank(s)"),
         );
     }
-}
-
-/// By default a linear scene assembles three times with `MatSetValues` and then switches to COO
-/// (Terzaghi: one assembly per step length, more than three), with the same run; the
-/// four-fractures scene (three step lengths) stays with `MatSetValues`.
-#[test]
-fn linear_scenes_switch_to_coo_after_three_assemblies() {
-    let case = "cases/terzaghi.toml";
-    let (sv, csv) = run_case(1, case, "coo_terz_sv", &[], &["-fp_assembly_setvalues"]);
-    let (auto, cauto) = run_case(1, case, "coo_terz", &[], &[]);
-    println!("terzaghi: FpJacobian, MatSetPreallCOO = {csv:?} (MatSetValues), {cauto:?} (default)");
-    assert!(cauto[0] > 3, "more than three assemblies: {cauto:?}");
-    assert_eq!(
-        cauto,
-        [csv[0], 2],
-        "COO recorded once, at the fourth assembly"
-    );
-    assert_same_run(
-        &sv,
-        &auto,
-        0.0,
-        0.0,
-        "terzaghi, default against MatSetValues",
-    );
-    let (_, ff) = run_case(
-        1,
-        "cases/four-fractures-conductive.toml",
-        "coo_ff_default",
-        &FOUR_FRACTURES,
-        &[],
-    );
-    assert_eq!(ff, [3, 0], "three assemblies, all MatSetValues");
 }
 
 /// `-mat_type baij` (no native COO assembly in PETSc 3.18) takes the `MatSetValues` path, even

@@ -217,6 +217,294 @@ impl Mat {
     }
 }
 
+/// This rank's rows of an assembled `seqaij` / `mpiaij` matrix as PETSc stores them: the diagonal
+/// block (columns of the rank's own column range) and, on several ranks, the off-diagonal block. A
+/// stored entry's *position* is its index in the diagonal block's value array, or the diagonal
+/// block's length plus its index in the off-diagonal block's value array (see
+/// [`Mat::with_local_values`]).
+pub struct LocalPattern {
+    /// Global index of the first local row.
+    pub row_start: Int,
+    /// First and one-past-last global column of the diagonal block.
+    pub col_range: (Int, Int),
+    diag_ptr: Vec<Int>,
+    /// Diagonal-block columns, local (global minus `col_range.0`), sorted within a row.
+    diag_cols: Vec<Int>,
+    off_ptr: Vec<Int>,
+    /// Off-diagonal-block columns, global, sorted within a row, with their index in the block's
+    /// value array.
+    off_cols: Vec<(Int, Int)>,
+}
+
+impl LocalPattern {
+    /// Number of local rows.
+    pub fn rows(&self) -> usize {
+        self.diag_ptr.len() - 1
+    }
+
+    /// Stored entries of the diagonal block (the first positions).
+    pub fn diag_len(&self) -> usize {
+        *self.diag_ptr.last().unwrap_or(&0) as usize
+    }
+
+    /// Stored entries of the diagonal and of the off-diagonal block, as
+    /// [`Mat::with_local_values`] takes them.
+    pub fn lens(&self) -> (usize, usize) {
+        (self.diag_len(), self.off_cols.len())
+    }
+
+    /// Stored entries in all.
+    pub fn len(&self) -> usize {
+        self.diag_len() + self.off_cols.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The position of the entry at local row `row`, global column `col`, if it is stored.
+    #[inline]
+    pub fn position(&self, row: usize, col: Int) -> Option<usize> {
+        let (c0, c1) = self.col_range;
+        if col >= c0 && col < c1 {
+            let (a, b) = (self.diag_ptr[row] as usize, self.diag_ptr[row + 1] as usize);
+            let i = self.diag_cols[a..b].binary_search(&(col - c0)).ok()?;
+            Some(a + i)
+        } else {
+            let (a, b) = (self.off_ptr[row] as usize, self.off_ptr[row + 1] as usize);
+            let row = &self.off_cols[a..b];
+            let i = row.binary_search_by_key(&col, |e| e.0).ok()?;
+            Some(self.diag_len() + row[i].1 as usize)
+        }
+    }
+
+    /// Every stored entry of local row `row`: (global column, position).
+    pub fn row(&self, row: usize) -> impl Iterator<Item = (Int, usize)> + '_ {
+        let (a, b) = (self.diag_ptr[row] as usize, self.diag_ptr[row + 1] as usize);
+        let (c, d) = (self.off_ptr[row] as usize, self.off_ptr[row + 1] as usize);
+        let c0 = self.col_range.0;
+        let nd = self.diag_len();
+        (a..b).map(move |k| (self.diag_cols[k] + c0, k)).chain(
+            self.off_cols[c..d]
+                .iter()
+                .map(move |e| (e.0, nd + e.1 as usize)),
+        )
+    }
+}
+
+/// The sequential blocks of a `seqaij` (itself) or `mpiaij` matrix, and the off-diagonal block's
+/// global columns.
+struct Blocks {
+    diag: sys::Mat,
+    off: Option<(sys::Mat, *const Int)>,
+}
+
+/// Row pointers and columns of a sequential AIJ block (PETSc's own arrays, valid until restored).
+struct RowIj {
+    mat: sys::Mat,
+    n: Int,
+    ia: *const Int,
+    ja: *const Int,
+}
+
+impl RowIj {
+    fn get(mat: sys::Mat) -> Result<RowIj> {
+        let (mut n, mut ia, mut ja) = (0 as Int, std::ptr::null(), std::ptr::null());
+        let mut done = to_bool(false);
+        // SAFETY: valid sequential AIJ Mat; PETSc hands out its own arrays (no shift, not
+        // symmetrized, no inode compression) until MatRestoreRowIJ below.
+        unsafe {
+            call!(MatGetRowIJ(
+                mat,
+                0,
+                to_bool(false),
+                to_bool(false),
+                &mut n,
+                &mut ia,
+                &mut ja,
+                &mut done
+            ))?
+        };
+        if done == to_bool(false) || ia.is_null() {
+            return Err(super::PetscError::new(
+                "MatGetRowIJ: the matrix does not give its row structure",
+            ));
+        }
+        Ok(RowIj { mat, n, ia, ja })
+    }
+
+    fn ptr(&self) -> &[Int] {
+        // SAFETY: ia holds n + 1 row pointers while not restored.
+        unsafe { std::slice::from_raw_parts(self.ia, self.n as usize + 1) }
+    }
+
+    fn cols(&self) -> &[Int] {
+        let nnz = self.ptr()[self.n as usize] as usize;
+        if nnz == 0 {
+            return &[];
+        }
+        // SAFETY: ja holds ia[n] column indices while not restored.
+        unsafe { std::slice::from_raw_parts(self.ja, nnz) }
+    }
+}
+
+impl Drop for RowIj {
+    fn drop(&mut self) {
+        let mut done = to_bool(false);
+        // SAFETY: restores exactly what MatGetRowIJ handed out, once.
+        unsafe {
+            sys::MatRestoreRowIJ(
+                self.mat,
+                0,
+                to_bool(false),
+                to_bool(false),
+                &mut self.n,
+                &mut self.ia,
+                &mut self.ja,
+                &mut done,
+            );
+        }
+    }
+}
+
+/// The value array of a sequential AIJ block, borrowed until dropped.
+struct Values {
+    mat: sys::Mat,
+    a: *mut f64,
+}
+
+impl Values {
+    fn get(mat: sys::Mat) -> Result<Values> {
+        let mut a = std::ptr::null_mut();
+        // SAFETY: valid sequential AIJ Mat; the array is PETSc's until MatSeqAIJRestoreArray.
+        unsafe { call!(MatSeqAIJGetArray(mat, &mut a))? };
+        Ok(Values { mat, a })
+    }
+
+    fn slice(&mut self, len: usize) -> &mut [f64] {
+        if len == 0 {
+            return &mut [];
+        }
+        // SAFETY: the block stores `len` values (its ia[n], checked by the caller); the array is
+        // borrowed exclusively through `self`.
+        unsafe { std::slice::from_raw_parts_mut(self.a, len) }
+    }
+}
+
+impl Drop for Values {
+    fn drop(&mut self) {
+        // SAFETY: restores the array taken in `get`, once; this also marks the block changed.
+        unsafe {
+            sys::MatSeqAIJRestoreArray(self.mat, &mut self.a);
+        }
+    }
+}
+
+impl Mat {
+    fn blocks(&self) -> Result<Blocks> {
+        match self.type_name()?.as_str() {
+            "seqaij" => Ok(Blocks {
+                diag: self.raw,
+                off: None,
+            }),
+            "mpiaij" => {
+                let (mut d, mut o, mut g) =
+                    (std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null());
+                // SAFETY: valid assembled MPIAIJ Mat; the blocks and column map stay PETSc's.
+                unsafe { call!(MatMPIAIJGetSeqAIJ(self.raw, &mut d, &mut o, &mut g))? };
+                Ok(Blocks {
+                    diag: d,
+                    off: Some((o, g)),
+                })
+            }
+            t => Err(super::PetscError::new(&format!(
+                "direct access to the storage of a `{t}` matrix (only seqaij and mpiaij)"
+            ))),
+        }
+    }
+
+    /// The stored pattern of this rank's rows (the matrix must be assembled).
+    pub fn local_pattern(&self) -> Result<LocalPattern> {
+        let b = self.blocks()?;
+        let (mut c0, mut c1, mut r0, mut r1) = (0, 0, 0, 0);
+        // SAFETY: valid Mat, out-pointers.
+        unsafe {
+            call!(MatGetOwnershipRangeColumn(self.raw, &mut c0, &mut c1))?;
+            call!(MatGetOwnershipRange(self.raw, &mut r0, &mut r1))?;
+        }
+        let d = RowIj::get(b.diag)?;
+        let (diag_ptr, diag_cols) = (d.ptr().to_vec(), d.cols().to_vec());
+        let rows = diag_ptr.len() - 1;
+        let (mut off_ptr, mut off_cols) = (vec![0 as Int; rows + 1], Vec::new());
+        if let Some((o, garray)) = b.off {
+            let r = RowIj::get(o)?;
+            let (ptr, cols) = (r.ptr(), r.cols());
+            if ptr.len() != rows + 1 {
+                return Err(super::PetscError::new(
+                    "the off-diagonal block has another number of rows",
+                ));
+            }
+            let ncols = cols.iter().map(|&c| c + 1).max().unwrap_or(0) as usize;
+            // SAFETY: garray maps each of the block's ncols compressed columns to a global one.
+            let g = unsafe { std::slice::from_raw_parts(garray, ncols) };
+            off_cols.reserve(cols.len());
+            for i in 0..rows {
+                let (a, e) = (ptr[i] as usize, ptr[i + 1] as usize);
+                let start = off_cols.len();
+                off_cols.extend((a..e).map(|k| (g[cols[k] as usize], k as Int)));
+                off_cols[start..].sort_unstable();
+                off_ptr[i + 1] = off_cols.len() as Int;
+            }
+        }
+        if diag_ptr.len() != (r1 - r0) as usize + 1 {
+            return Err(super::PetscError::new(
+                "the diagonal block has another number of rows than the rank owns",
+            ));
+        }
+        Ok(LocalPattern {
+            row_start: r0,
+            col_range: (c0, c1),
+            diag_ptr,
+            diag_cols,
+            off_ptr,
+            off_cols,
+        })
+    }
+
+    /// Calls `f` with the value arrays of this rank's diagonal and off-diagonal blocks (the
+    /// latter empty on one rank), which must hold `lens` entries ([`LocalPattern::lens`] of this
+    /// matrix's current pattern; an error otherwise). The matrix must be assembled again
+    /// afterwards ([`Mat::assemble`]) for PETSc to see the new values.
+    pub fn with_local_values<R>(
+        &mut self,
+        lens: (usize, usize),
+        f: impl FnOnce(&mut [f64], &mut [f64]) -> R,
+    ) -> Result<R> {
+        let b = self.blocks()?;
+        let nd = RowIj::get(b.diag)?.cols().len();
+        let no = match b.off {
+            Some((o, _)) => RowIj::get(o)?.cols().len(),
+            None => 0,
+        };
+        if (nd, no) != lens {
+            return Err(super::PetscError::new(
+                "the matrix no longer has the stored pattern it was read with",
+            ));
+        }
+        let mut dv = Values::get(b.diag)?;
+        let mut ov = match b.off {
+            Some((o, _)) => Some(Values::get(o)?),
+            None => None,
+        };
+        let mut empty: [f64; 0] = [];
+        let off = match ov.as_mut() {
+            Some(v) => v.slice(no),
+            None => &mut empty[..],
+        };
+        Ok(f(dv.slice(nd), off))
+    }
+}
+
 /// The COO list a matrix was preallocated with (its length), as [`Mat::set_values_coo`] needs it.
 /// Only the latest preallocation of a matrix is valid: the caller keeps just that one.
 pub struct CooLayout {
@@ -273,5 +561,50 @@ impl Mat {
             raw: self.raw,
             owned: true,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two local rows (global 4 and 5) of a matrix whose diagonal block is columns 4..6: row 0
+    /// stores columns 1, 4, 5, 9 and row 1 columns 5, 7 (1, 9, 7 in the off-diagonal block, stored
+    /// there as 7 | 1, 9 with the block's own order, compressed column numbers not sorted by the
+    /// global ones).
+    fn pattern() -> LocalPattern {
+        LocalPattern {
+            row_start: 4,
+            col_range: (4, 6),
+            diag_ptr: vec![0, 2, 3],
+            diag_cols: vec![0, 1, 1],
+            off_ptr: vec![0, 2, 3],
+            off_cols: vec![(1, 1), (9, 2), (7, 0)],
+        }
+    }
+
+    #[test]
+    fn positions_index_the_diagonal_block_then_the_off_diagonal_block() {
+        let p = pattern();
+        assert_eq!((p.rows(), p.lens(), p.len()), (2, (3, 3), 6));
+        assert_eq!(p.position(0, 4), Some(0));
+        assert_eq!(p.position(0, 5), Some(1));
+        assert_eq!(p.position(1, 5), Some(2));
+        // Off-diagonal entries: 3 + their index in the block's value array.
+        assert_eq!(p.position(0, 1), Some(4));
+        assert_eq!(p.position(0, 9), Some(5));
+        assert_eq!(p.position(1, 7), Some(3));
+        // Not stored: in the diagonal range, outside it, in the other row.
+        assert_eq!(p.position(1, 4), None);
+        assert_eq!(p.position(0, 7), None);
+        assert_eq!(p.position(1, 9), None);
+        let row0: Vec<_> = p.row(0).collect();
+        assert_eq!(row0, [(4, 0), (5, 1), (1, 4), (9, 5)]);
+        let row1: Vec<_> = p.row(1).collect();
+        assert_eq!(row1, [(5, 2), (7, 3)]);
+        // Every position once.
+        let mut all: Vec<usize> = row0.iter().chain(&row1).map(|e| e.1).collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..6).collect::<Vec<_>>());
     }
 }

@@ -22,7 +22,7 @@ pub use init::Petsc;
 pub use ksp::compose_near_null_space;
 pub use ksp::{Ksp, Pc};
 pub use log::{event_info, event_time, start_default_logging, Event, Stage};
-pub use mat::{CooLayout, Mat, NullSpace};
+pub use mat::{CooLayout, LocalPattern, Mat, NullSpace};
 pub use options::Options;
 pub use snes::{CallbackError, Snes, SnesCallbacks, SolveReport};
 pub use vec::{IndexSet, Scatter, Vector};
@@ -42,6 +42,18 @@ pub struct PetscError {
 }
 
 pub type Result<T> = std::result::Result<T, PetscError>;
+
+impl PetscError {
+    /// An error found on fracporo's side of a PETSc call (code -1), e.g. a matrix that is not in
+    /// the state a routine needs.
+    pub fn new(message: &str) -> PetscError {
+        PetscError {
+            code: -1,
+            call: "fracporo",
+            message: message.to_string(),
+        }
+    }
+}
 
 /// Turns a PETSc return code into a `Result`, fetching the message recorded by our error handler.
 pub(crate) fn check(code: sys::PetscErrorCode, call: &'static str) -> Result<()> {

@@ -25,12 +25,22 @@ use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 
-const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+pub(crate) const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
 
 #[inline]
 fn mix(h: u64, w: u32) -> u64 {
     (h ^ w as u64).wrapping_mul(FNV_PRIME)
+}
+
+/// `h` updated with the index arguments of one sink call (FNV-1a over their lengths and values).
+#[inline]
+pub(crate) fn hash_call(h: u64, rows: &[i32], cols: &[i32]) -> u64 {
+    let mut h = mix(mix(h, rows.len() as u32), cols.len() as u32);
+    for &r in rows.iter().chain(cols) {
+        h = mix(h, r as u32);
+    }
+    h
 }
 
 enum Mode<'a> {
@@ -92,11 +102,7 @@ impl<'a> CooSink<'a> {
 impl MatSink for CooSink<'_> {
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
         debug_assert_eq!(rows.len() * cols.len(), vals.len());
-        let mut h = mix(mix(self.hash, rows.len() as u32), cols.len() as u32);
-        for &r in rows.iter().chain(cols) {
-            h = mix(h, r as u32);
-        }
-        self.hash = h;
+        self.hash = hash_call(self.hash, rows, cols);
         let n = cols.len();
         for (a, &r) in rows.iter().enumerate() {
             if r < 0 {

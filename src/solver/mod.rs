@@ -11,6 +11,7 @@ use std::rc::Rc;
 use std::time::Instant;
 
 pub mod coo;
+pub mod direct;
 
 /// Built-in solver recipes (the files in `petsc-options/`, embedded so the binary works from any
 /// directory). They are applied as defaults: command-line options and `-options_file` win.
@@ -271,18 +272,34 @@ pub struct Callbacks<'a> {
     /// Fixed-stress Schur-complement preconditioning matrix of the "p" split and the coefficient
     /// b^2 / K_dr (1/Pa) of its extra diagonal, rebuilt with the Jacobian.
     pub schur_pre: Option<(Mat, f64)>,
-    /// How the Jacobian is assembled: `None` until the first assembly, then `Some(None)` for
-    /// `MatSetValues` or `Some(Some(state))` for COO assembly ([`coo`]); see
-    /// [`Callbacks::choose_assembly`].
-    assembly: Option<Option<coo::CooAssembly>>,
+    /// How the Jacobian is assembled, chosen at the first assembly ([`Callbacks::choose_assembly`]).
+    assembly: Option<Assembly>,
     /// `MatSetValues` assemblies done so far.
     set_values_assemblies: usize,
     /// Fixed-stress extra diagonal: "p"-split rows of the owned cells and their values.
     fs_diagonal: (Vec<i32>, Vec<f64>),
 }
 
-/// Linear scenes assemble this many times with `MatSetValues` before they switch to COO assembly.
-const LINEAR_SET_VALUES_ASSEMBLIES: usize = 3;
+/// The fixed-stress matrix with the rows and values of its extra diagonal, as the assembly
+/// routines take them.
+fn fixed_stress_args<'m>(
+    schur_pre: &'m mut Option<(Mat, f64)>,
+    diagonal: &'m (Vec<i32>, Vec<f64>),
+) -> Option<(&'m mut Mat, &'m [i32], &'m [f64])> {
+    schur_pre
+        .as_mut()
+        .map(|(sp, _)| (sp, &diagonal.0[..], &diagonal.1[..]))
+}
+
+/// The ways to assemble the Jacobian.
+enum Assembly {
+    /// `MatSetValues` every time.
+    SetValues,
+    /// PETSc's coordinate interface ([`coo`]).
+    Coo(coo::CooAssembly),
+    /// Straight into PETSc's storage after a first `MatSetValues` assembly ([`direct`]).
+    Direct(direct::DirectAssembly),
+}
 
 /// Adds the pressure-pressure entries of a Jacobian into a matrix numbered like the "p" split,
 /// and, with `jac`, every entry into the Jacobian too (one evaluation fills both).
@@ -362,15 +379,14 @@ impl<'a> Callbacks<'a> {
 }
 
 impl Callbacks<'_> {
-    /// COO assembly ([`coo`]) or `MatSetValues`: `None` to decide at a later assembly. COO needs
-    /// both matrices of a type with native COO assembly (`seqaij`, `mpiaij`); then
-    /// `-fp_assembly_coo` asks for it from the first assembly, `-fp_assembly_setvalues` never, and
-    /// by default a nonlinear scene (a Jacobian per Newton iteration) uses it from the first
-    /// assembly and a linear one from the fourth: recording the pattern costs about one to three
-    /// `MatSetValues` assemblies and each COO assembly then about a fifth of one (measured,
-    /// docs/performance.md), so the linear scenes that assemble only two or three times (once per
-    /// step length) keep `MatSetValues`. Also fills the fixed-stress extra diagonal.
-    fn choose_assembly(&mut self, jac: &Mat) -> petsc::Result<Option<Option<coo::CooAssembly>>> {
+    /// Direct assembly ([`direct`]), COO ([`coo`]) or `MatSetValues`. Direct and COO need both
+    /// matrices of type `seqaij` or `mpiaij`; then `-fp_assembly_coo` asks for COO,
+    /// `-fp_assembly_setvalues` for `MatSetValues` every time, and by default the assembly is
+    /// direct: the first one with `MatSetValues`, which fixes the pattern, every later one into
+    /// PETSc's storage (measured, docs/performance.md: a direct assembly costs a fraction of a
+    /// `MatSetValues` one and needs no recording, so it pays from the second assembly, in linear
+    /// and nonlinear scenes alike). Also fills the fixed-stress extra diagonal.
+    fn choose_assembly(&mut self, jac: &Mat) -> petsc::Result<Assembly> {
         if let (Some((_, coef)), Some(f)) = (&self.schur_pre, &self.system.flow) {
             if self.fs_diagonal.0.is_empty() {
                 self.fs_diagonal = self
@@ -389,17 +405,75 @@ impl Callbacks<'_> {
             supported &= coo::coo_supported(&sp.type_name()?);
         }
         if !supported || Options::has("-fp_assembly_setvalues")? {
-            return Ok(Some(None));
+            return Ok(Assembly::SetValues);
         }
-        let coo_now = Options::has("-fp_assembly_coo")?
-            || !self.linear
-            || self.set_values_assemblies >= LINEAR_SET_VALUES_ASSEMBLIES;
-        if !coo_now {
+        if Options::has("-fp_assembly_coo")? {
+            return Ok(Assembly::Coo(coo::CooAssembly::new(Options::has(
+                "-fp_assembly_coo_rebuild",
+            )?)));
+        }
+        Ok(Assembly::Direct(direct::DirectAssembly::new(
+            Options::has("-fp_assembly_direct_search")?,
+        )?))
+    }
+
+    /// The rows with a unit diagonal (Dirichlet) of this step.
+    fn dirichlet_rows(&self) -> Vec<i32> {
+        self.step.borrow().dirichlet.iter().map(|d| d.0).collect()
+    }
+
+    /// COO assembly of the Jacobian and the fixed-stress matrix.
+    fn assemble_coo(
+        &mut self,
+        coo: &mut coo::CooAssembly,
+        xl: &[f64],
+        info: StepInfo,
+        jac: &mut Mat,
+    ) -> petsc::Result<()> {
+        let dirichlet = self.dirichlet_rows();
+        let fs = fixed_stress_args(&mut self.schur_pre, &self.fs_diagonal);
+        coo.assemble(
+            self.system,
+            xl,
+            info,
+            &dirichlet,
+            jac,
+            fs,
+            &mpi::topology::SimpleCommunicator::world(),
+        )
+    }
+
+    /// Direct assembly ([`direct`]) once the matrices have their pattern; `MatSetValues` before,
+    /// COO from now on when an entry falls outside the stored pattern.
+    fn assemble_direct(
+        &mut self,
+        d: &mut direct::DirectAssembly,
+        xl: &[f64],
+        info: StepInfo,
+        jac: &mut Mat,
+    ) -> petsc::Result<Option<coo::CooAssembly>> {
+        if self.set_values_assemblies == 0 {
+            self.assemble_set_values(xl, info, jac)?;
+            self.set_values_assemblies += 1;
             return Ok(None);
         }
-        Ok(Some(Some(coo::CooAssembly::new(Options::has(
-            "-fp_assembly_coo_rebuild",
-        )?))))
+        let dirichlet = self.dirichlet_rows();
+        let fs = fixed_stress_args(&mut self.schur_pre, &self.fs_diagonal);
+        let outcome = d.assemble(
+            self.system,
+            xl,
+            info,
+            &dirichlet,
+            jac,
+            fs,
+            &mpi::topology::SimpleCommunicator::world(),
+        )?;
+        if outcome == direct::Outcome::Assembled {
+            return Ok(None);
+        }
+        let mut coo = coo::CooAssembly::new(false);
+        self.assemble_coo(&mut coo, xl, info, jac)?;
+        Ok(Some(coo))
     }
 
     /// The `MatSetValues` assembly: Jacobian and, in the same pass, the fixed-stress matrix; then
@@ -496,30 +570,24 @@ impl SnesCallbacks for Callbacks<'_> {
         let t0 = Instant::now();
         self.event_jacobian.begin().map_err(fatal)?;
         let xl = self.gather.values(x).map_err(fatal)?;
-        if self.assembly.is_none() {
-            self.assembly = self.choose_assembly(jac).map_err(fatal)?;
+        let info = StepInfo { dt, time };
+        let mut assembly = match self.assembly.take() {
+            Some(a) => a,
+            None => self.choose_assembly(jac).map_err(fatal)?,
+        };
+        match &mut assembly {
+            Assembly::Coo(coo) => self.assemble_coo(coo, &xl, info, jac).map_err(fatal)?,
+            Assembly::Direct(d) => {
+                if let Some(coo) = self.assemble_direct(d, &xl, info, jac).map_err(fatal)? {
+                    assembly = Assembly::Coo(coo);
+                }
+            }
+            Assembly::SetValues => {
+                self.assemble_set_values(&xl, info, jac).map_err(fatal)?;
+                self.set_values_assemblies += 1;
+            }
         }
-        if let Some(Some(coo)) = &mut self.assembly {
-            let dirichlet: Vec<i32> = self.step.borrow().dirichlet.iter().map(|d| d.0).collect();
-            let fs = self
-                .schur_pre
-                .as_mut()
-                .map(|(sp, _)| (sp, &self.fs_diagonal.0[..], &self.fs_diagonal.1[..]));
-            coo.assemble(
-                self.system,
-                &xl,
-                StepInfo { dt, time },
-                &dirichlet,
-                jac,
-                fs,
-                &mpi::topology::SimpleCommunicator::world(),
-            )
-            .map_err(fatal)?;
-        } else {
-            self.assemble_set_values(&xl, StepInfo { dt, time }, jac)
-                .map_err(fatal)?;
-            self.set_values_assemblies += 1;
-        }
+        self.assembly = Some(assembly);
         self.event_jacobian.end().map_err(fatal)?;
         self.assembled_dt = Some(dt);
         let mut s = self.stats.borrow_mut();

@@ -1,0 +1,406 @@
+//! Jacobian assembly straight into PETSc's storage (the default for `seqaij` / `mpiaij`).
+//!
+//! After the first assembly (`MatSetValues`, which gives the matrix its final pattern: the
+//! preallocation is exact and new non-zeros are an error), the Jacobian's stored pattern on this
+//! rank is read back ([`Mat::local_pattern`]) and one evaluation finds, for every entry the
+//! [`MatSink`] sees in an owned row, its position in the value arrays of the diagonal and
+//! off-diagonal blocks (a binary search in the stored row). Every later assembly zeroes those
+//! arrays and adds each value at its recorded position, in sink order: the sums, in the same
+//! order, of `MatSetValues` with `ADD_VALUES` into a zeroed matrix. Entries of rows owned by
+//! another rank (the elements at the partition boundary) still go through `MatSetValues` and
+//! PETSc's stash, in the same order as on the `MatSetValues` path, so the matrices are bitwise those
+//! of that path on any number of ranks. No per-entry column search after the first search, no
+//! stash for the owned rows, no re-preallocation.
+//!
+//! The fixed-stress matrix of the "p" split is the Jacobian's pressure-pressure block plus an
+//! extra diagonal: its values are copied from the Jacobian's owned positions (a list of position
+//! pairs built once) before the stash of either matrix is processed, then its extra diagonal is
+//! added, again in the order of the `MatSetValues` path.
+//!
+//! As for COO ([`super::coo`]), every assembly hashes the index arguments of every sink call and
+//! counts the owned entries; a mismatch with the recorded pattern searches the positions again. An
+//! entry that is not stored at all (a new non-zero) on any rank makes the caller fall back to COO
+//! assembly, which preallocates anew.
+
+use super::coo::{hash_call, FNV_OFFSET};
+use crate::dof::DofMap;
+use crate::petsc::{self, LocalPattern, Mat, PetscError};
+use crate::system::{MatSink, StepInfo, System};
+use mpi::collective::SystemOperation;
+use mpi::topology::SimpleCommunicator;
+use mpi::traits::*;
+
+/// No stored position (a new non-zero).
+const NONE: u32 = u32::MAX;
+
+#[inline]
+fn add_at(diag: &mut [f64], off: &mut [f64], p: usize, v: f64) {
+    let nd = diag.len();
+    if p < nd {
+        diag[p] += v;
+    } else if let Some(x) = off.get_mut(p - nd) {
+        *x += v;
+    }
+}
+
+#[inline]
+fn read_at(diag: &[f64], off: &[f64], p: usize) -> f64 {
+    let nd = diag.len();
+    if p < nd {
+        diag[p]
+    } else {
+        off.get(p - nd).copied().unwrap_or(0.0)
+    }
+}
+
+/// The rows of other ranks an evaluation produced, whole (with their negative columns), in sink
+/// order: they go to PETSc's stash exactly as `MatSetValues` of the sink calls would put them
+/// there (its sender-side sort and sum of repeated entries then sees the same list).
+#[derive(Default)]
+struct Remote {
+    rows: Vec<(i32, usize, usize)>,
+    cols: Vec<i32>,
+    vals: Vec<f64>,
+}
+
+impl Remote {
+    fn clear(&mut self) {
+        self.rows.clear();
+        self.cols.clear();
+        self.vals.clear();
+    }
+}
+
+/// What a [`DirectSink`] does with each entry of an owned row.
+enum Mode<'a> {
+    /// Search each entry's position in `pattern`, record it and add the value there.
+    Search {
+        pattern: &'a LocalPattern,
+        slot: &'a mut Vec<u32>,
+    },
+    /// Add entry `k`'s value at position `slot[k]`.
+    Values(&'a [u32]),
+}
+
+/// A [`MatSink`] for this rank's rows (see [`Mode`]) that keeps the other ranks' rows aside and
+/// hashes the index arguments of every call.
+struct DirectSink<'a> {
+    lo: i32,
+    hi: i32,
+    mode: Mode<'a>,
+    diag: &'a mut [f64],
+    off: &'a mut [f64],
+    remote: &'a mut Remote,
+    hash: u64,
+    count: usize,
+    missing: usize,
+}
+
+impl<'a> DirectSink<'a> {
+    fn new(
+        range: (i32, i32),
+        mode: Mode<'a>,
+        diag: &'a mut [f64],
+        off: &'a mut [f64],
+        remote: &'a mut Remote,
+    ) -> DirectSink<'a> {
+        remote.clear();
+        DirectSink {
+            lo: range.0,
+            hi: range.1,
+            mode,
+            diag,
+            off,
+            remote,
+            hash: FNV_OFFSET,
+            count: 0,
+            missing: 0,
+        }
+    }
+}
+
+impl MatSink for DirectSink<'_> {
+    fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
+        debug_assert_eq!(rows.len() * cols.len(), vals.len());
+        self.hash = hash_call(self.hash, rows, cols);
+        let n = cols.len();
+        for (a, &r) in rows.iter().enumerate() {
+            if r < 0 {
+                continue;
+            }
+            let row = &vals[a * n..(a + 1) * n];
+            if r < self.lo || r >= self.hi {
+                let rm = &mut *self.remote;
+                rm.rows.push((r, rm.cols.len(), n));
+                rm.cols.extend_from_slice(cols);
+                rm.vals.extend_from_slice(row);
+                continue;
+            }
+            let lr = (r - self.lo) as usize;
+            match &mut self.mode {
+                Mode::Search { pattern, slot } => {
+                    for (&c, &v) in cols.iter().zip(row) {
+                        if c >= 0 {
+                            let p = pattern.position(lr, c).map_or(NONE, |p| p as u32);
+                            slot.push(p);
+                            self.count += 1;
+                            if p == NONE {
+                                self.missing += 1;
+                            } else {
+                                add_at(self.diag, self.off, p as usize, v);
+                            }
+                        }
+                    }
+                }
+                Mode::Values(slot) => {
+                    for (&c, &v) in cols.iter().zip(row) {
+                        if c >= 0 {
+                            let p = slot.get(self.count).copied().unwrap_or(NONE);
+                            self.count += 1;
+                            if p != NONE {
+                                add_at(self.diag, self.off, p as usize, v);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Where this rank's Jacobian entries go: the hash of the sink calls, the position of every owned
+/// entry in sink order, and the block lengths they index.
+struct Slots {
+    hash: u64,
+    slot: Vec<u32>,
+    lens: (usize, usize),
+}
+
+/// The fixed-stress matrix as Jacobian positions: (Jacobian position, fixed-stress position) of
+/// every owned pressure-pressure entry, the positions of its extra diagonal, its block lengths.
+struct FsMap {
+    pairs: Vec<(u32, u32)>,
+    diag: Vec<u32>,
+    lens: (usize, usize),
+}
+
+/// What an assembly did.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Outcome {
+    Assembled,
+    /// Some rank saw an entry its matrix does not store; nothing usable was assembled.
+    OutsidePattern,
+}
+
+/// Direct assembly state of one run.
+pub struct DirectAssembly {
+    slots: Option<Slots>,
+    fs: Option<FsMap>,
+    remote: Remote,
+    event_search: petsc::Event,
+    /// Number of position searches so far.
+    pub searches: usize,
+    /// Search the positions at every assembly (`-fp_assembly_direct_search`: tests that path).
+    search_always: bool,
+}
+
+/// The fixed-stress positions of the Jacobian's owned pressure-pressure entries (`jp`, the
+/// Jacobian's pattern) and of the extra diagonal at "p"-split rows `diag_rows`.
+fn fs_map(jp: &LocalPattern, sp: &Mat, diag_rows: &[i32], dofs: &DofMap) -> petsc::Result<FsMap> {
+    let spp = sp.local_pattern()?;
+    let local = |r: i32| -> petsc::Result<usize> {
+        let i = r - spp.row_start;
+        if i < 0 || i as usize >= spp.rows() {
+            return Err(PetscError::new(&format!(
+                "fixed-stress row {r} is not on this rank"
+            )));
+        }
+        Ok(i as usize)
+    };
+    let missing = |r: i32, c: i32| {
+        PetscError::new(&format!(
+            "the fixed-stress matrix does not store ({r}, {c}) of the pressure block"
+        ))
+    };
+    let mut pairs = Vec::new();
+    for lr in 0..jp.rows() {
+        let pr = dofs.p_split_of_global(jp.row_start + lr as i32);
+        if pr < 0 {
+            continue;
+        }
+        let i = local(pr)?;
+        for (c, pos) in jp.row(lr) {
+            let pc = dofs.p_split_of_global(c);
+            if pc >= 0 {
+                let s = spp.position(i, pc).ok_or_else(|| missing(pr, pc))?;
+                pairs.push((pos as u32, s as u32));
+            }
+        }
+    }
+    let mut diag = Vec::with_capacity(diag_rows.len());
+    for &r in diag_rows {
+        let s = spp.position(local(r)?, r).ok_or_else(|| missing(r, r))?;
+        diag.push(s as u32);
+    }
+    Ok(FsMap {
+        pairs,
+        diag,
+        lens: spp.lens(),
+    })
+}
+
+impl DirectAssembly {
+    pub fn new(search_always: bool) -> petsc::Result<DirectAssembly> {
+        Ok(DirectAssembly {
+            slots: None,
+            fs: None,
+            remote: Remote::default(),
+            event_search: petsc::Event::register("FpSlotSearch")?,
+            searches: 0,
+            search_always,
+        })
+    }
+
+    /// Assembles the Jacobian of `system` at `x` into `jac` with unit diagonals on the rows
+    /// `dirichlet`, and, with `fs = Some((matrix, rows, values))`, the fixed-stress matrix: the
+    /// pressure block of the Jacobian plus `values[k]` on the diagonal at "p"-split row `rows[k]`.
+    /// The matrices must have been assembled before, with their final pattern. Collective over
+    /// `world`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn assemble(
+        &mut self,
+        system: &System,
+        x: &[f64],
+        step: StepInfo,
+        dirichlet: &[i32],
+        jac: &mut Mat,
+        mut fs: Option<(&mut Mat, &[i32], &[f64])>,
+        world: &SimpleCommunicator,
+    ) -> petsc::Result<Outcome> {
+        let range = (system.range.0 as i32, system.range.1 as i32);
+        let evaluate = |sink: &mut DirectSink| {
+            system.jacobian(x, step, sink);
+            for &g in dirichlet {
+                sink.add(&[g], &[g], &[1.0]);
+            }
+        };
+        let mut same = false;
+        if let (Some(s), false) = (&self.slots, self.search_always) {
+            let remote = &mut self.remote;
+            let signature = jac.with_local_values(s.lens, |diag, off| {
+                diag.fill(0.0);
+                off.fill(0.0);
+                let mut sink = DirectSink::new(range, Mode::Values(&s.slot), diag, off, remote);
+                evaluate(&mut sink);
+                (sink.hash, sink.count)
+            })?;
+            same = signature == (s.hash, s.slot.len());
+        }
+        let mut missing = 0usize;
+        if !same {
+            self.event_search.begin()?;
+            let pattern = jac.local_pattern()?;
+            // Each stored entry is hit about twice (element blocks overlap): reserve that much
+            // (untouched capacity costs no memory), and give back what is left over.
+            let reserve = self
+                .slots
+                .as_ref()
+                .map_or(2 * pattern.len(), |s| s.slot.len());
+            let mut slot = Vec::with_capacity(reserve);
+            let remote = &mut self.remote;
+            let (hash, miss) = jac.with_local_values(pattern.lens(), |diag, off| {
+                diag.fill(0.0);
+                off.fill(0.0);
+                let mode = Mode::Search {
+                    pattern: &pattern,
+                    slot: &mut slot,
+                };
+                let mut sink = DirectSink::new(range, mode, diag, off, remote);
+                evaluate(&mut sink);
+                (sink.hash, sink.missing)
+            })?;
+            missing = miss;
+            slot.shrink_to_fit();
+            if miss == 0 {
+                if let (None, Some((sp, rows, _))) = (&self.fs, fs.as_ref()) {
+                    self.fs = Some(fs_map(&pattern, sp, rows, system.dofs)?);
+                }
+            }
+            self.slots = Some(Slots {
+                hash,
+                slot,
+                lens: pattern.lens(),
+            });
+            self.searches += 1;
+            self.event_search.end()?;
+        }
+        // Collective: every rank falls back when any rank saw an entry outside its pattern.
+        let mut any_missing = 0i32;
+        world.all_reduce_into(
+            &((missing > 0) as i32),
+            &mut any_missing,
+            SystemOperation::max(),
+        );
+        if any_missing > 0 {
+            self.slots = None;
+            self.fs = None;
+            return Ok(Outcome::OutsidePattern);
+        }
+        let jl = self.slots.as_ref().map_or((0, 0), |s| s.lens);
+        if let (Some((sp, _, values)), Some(map)) = (fs.as_mut(), &self.fs) {
+            jac.with_local_values(jl, |jd, jo| {
+                sp.with_local_values(map.lens, |sd, so| {
+                    sd.fill(0.0);
+                    so.fill(0.0);
+                    for &(j, s) in &map.pairs {
+                        add_at(sd, so, s as usize, read_at(jd, jo, j as usize));
+                    }
+                    for (&p, &v) in map.diag.iter().zip(values.iter()) {
+                        add_at(sd, so, p as usize, v);
+                    }
+                })
+            })??;
+        }
+        self.flush_remote(system.dofs, jac, fs.as_mut().map(|f| &mut *f.0), false)?;
+        if let Some((sp, _, _)) = fs {
+            sp.assemble()?;
+        }
+        jac.assemble()?;
+        Ok(Outcome::Assembled)
+    }
+
+    /// Sends the rows of other ranks kept by the last evaluation to PETSc's stash (zeros instead
+    /// of their values with `zeros`), and their pressure-pressure entries to `sp`'s.
+    fn flush_remote(
+        &self,
+        dofs: &DofMap,
+        jac: &mut Mat,
+        mut sp: Option<&mut Mat>,
+        zeros: bool,
+    ) -> petsc::Result<()> {
+        let rm = &self.remote;
+        let mut mapped = Vec::new();
+        let zero = vec![0.0; rm.rows.iter().map(|r| r.2).max().unwrap_or(0)];
+        for &(r, start, n) in &rm.rows {
+            let cols = &rm.cols[start..start + n];
+            let vals = if zeros {
+                &zero[..n]
+            } else {
+                &rm.vals[start..start + n]
+            };
+            jac.add_values(&[r], cols, vals)?;
+            if let Some(sp) = sp.as_mut() {
+                let pr = dofs.p_split_of_global(r);
+                if pr < 0 {
+                    continue;
+                }
+                mapped.clear();
+                mapped.extend(cols.iter().map(|&c| dofs.p_split_of_global(c)));
+                if mapped.iter().any(|&c| c >= 0) {
+                    sp.add_values(&[pr], &mapped, vals)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
