@@ -17,25 +17,9 @@ fn run_case(
     sets: &[&str],
     options: &[&str],
 ) -> (serde_json::Value, [usize; 2]) {
-    let mut args = Vec::new();
-    for s in sets {
-        args.push("--set");
-        args.push(*s);
-    }
-    args.extend_from_slice(options);
-    args.push("-log_view");
-    let out = out_dir(name);
-    let o = run(ranks, &repo().join(case), &out, &args);
-    assert!(
-        o.status.success(),
-        "{case} {options:?} on {ranks} rank(s): {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let c = log_view_counts(
-        &String::from_utf8_lossy(&o.stdout),
-        &["FpJacobian", "MatSetPreallCOO"],
-    );
-    (summary(&out), [c[0], c[1]])
+    let events = ["FpJacobian", "MatSetPreallCOO"];
+    let (s, c) = run_with_events(ranks, case, &out_dir(name), sets, options, &events);
+    (s, [c[0], c[1]])
 }
 
 fn per_step(s: &serde_json::Value, key: &str) -> Vec<f64> {

@@ -23,25 +23,12 @@ fn run_case(
     std::fs::create_dir_all(&out).expect("output directory");
     let mat = out.join("mat.bin");
     let view = format!("binary:{}", mat.display());
-    let mut args = Vec::new();
-    for s in sets {
-        args.push("--set");
-        args.push(*s);
-    }
-    args.extend_from_slice(options);
-    args.extend_from_slice(&["-log_view", "-ksp_view_mat", &view]);
-    let o = run(ranks, &repo().join(case), &out, &args);
-    assert!(
-        o.status.success(),
-        "{case} {options:?} on {ranks} rank(s): {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let counts = log_view_counts(
-        &String::from_utf8_lossy(&o.stdout),
-        &["FpJacobian", "FpSlotSearch", "MatSetPreallCOO"],
-    );
+    let mut opts = options.to_vec();
+    opts.extend_from_slice(&["-ksp_view_mat", &view]);
+    let events = ["FpJacobian", "FpSlotSearch", "MatSetPreallCOO"];
+    let (s, counts) = run_with_events(ranks, case, &out, sets, &opts, &events);
     let bytes = std::fs::read(&mat).expect("the operators were written");
-    (summary(&out), counts, bytes)
+    (s, counts, bytes)
 }
 
 /// Every error and quantity of interest, the Newton and Krylov counts per step: bitwise equal.

@@ -33,6 +33,22 @@ fn mix(h: u64, w: u32) -> u64 {
     (h ^ w as u64).wrapping_mul(FNV_PRIME)
 }
 
+/// Calls `f(row, its values)` for every non-negative row of a sink call (`vals` row-major).
+#[inline]
+pub(crate) fn for_each_row(
+    rows: &[i32],
+    cols: &[i32],
+    vals: &[f64],
+    mut f: impl FnMut(i32, &[f64]),
+) {
+    let n = cols.len();
+    for (a, &r) in rows.iter().enumerate() {
+        if r >= 0 {
+            f(r, &vals[a * n..(a + 1) * n]);
+        }
+    }
+}
+
 /// `h` updated with the index arguments of one sink call (FNV-1a over their lengths and values).
 #[inline]
 pub(crate) fn hash_call(h: u64, rows: &[i32], cols: &[i32]) -> u64 {
@@ -103,39 +119,32 @@ impl MatSink for CooSink<'_> {
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
         debug_assert_eq!(rows.len() * cols.len(), vals.len());
         self.hash = hash_call(self.hash, rows, cols);
-        let n = cols.len();
-        for (a, &r) in rows.iter().enumerate() {
-            if r < 0 {
-                continue;
-            }
-            let row = &vals[a * n..(a + 1) * n];
-            match &mut self.mode {
+        let (mode, count) = (&mut self.mode, &mut self.count);
+        for_each_row(rows, cols, vals, |r, row| {
+            let kept = cols.iter().zip(row).filter(|e| *e.0 >= 0);
+            match mode {
                 Mode::Record {
                     rows,
                     cols: cs,
                     vals,
                 } => {
-                    for (&c, &v) in cols.iter().zip(row) {
-                        if c >= 0 {
-                            rows.push(r);
-                            cs.push(c);
-                            vals.push(v);
-                            self.count += 1;
-                        }
+                    for (&c, &v) in kept {
+                        rows.push(r);
+                        cs.push(c);
+                        vals.push(v);
+                        *count += 1;
                     }
                 }
                 Mode::Values { slot, vals } => {
-                    for (&c, &v) in cols.iter().zip(row) {
-                        if c >= 0 {
-                            if let Some(&s) = slot.get(self.count) {
-                                vals[s as usize] += v;
-                            }
-                            self.count += 1;
+                    for (_, &v) in kept {
+                        if let Some(&s) = slot.get(*count) {
+                            vals[s as usize] += v;
                         }
+                        *count += 1;
                     }
                 }
             }
-        }
+        });
     }
 }
 

@@ -22,7 +22,7 @@
 //! entry that is not stored at all (a new non-zero) on any rank makes the caller fall back to COO
 //! assembly, which preallocates anew.
 
-use super::coo::{hash_call, FNV_OFFSET};
+use super::coo::{for_each_row, hash_call, FNV_OFFSET};
 use crate::dof::DofMap;
 use crate::petsc::{self, LocalPattern, Mat, PetscError};
 use crate::system::{MatSink, StepInfo, System};
@@ -123,48 +123,41 @@ impl MatSink for DirectSink<'_> {
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
         debug_assert_eq!(rows.len() * cols.len(), vals.len());
         self.hash = hash_call(self.hash, rows, cols);
-        let n = cols.len();
-        for (a, &r) in rows.iter().enumerate() {
-            if r < 0 {
-                continue;
-            }
-            let row = &vals[a * n..(a + 1) * n];
-            if r < self.lo || r >= self.hi {
+        let (lo, hi) = (self.lo, self.hi);
+        for_each_row(rows, cols, vals, |r, row| {
+            if r < lo || r >= hi {
                 let rm = &mut *self.remote;
-                rm.rows.push((r, rm.cols.len(), n));
+                rm.rows.push((r, rm.cols.len(), cols.len()));
                 rm.cols.extend_from_slice(cols);
                 rm.vals.extend_from_slice(row);
-                continue;
+                return;
             }
-            let lr = (r - self.lo) as usize;
+            let lr = (r - lo) as usize;
+            let kept = cols.iter().zip(row).filter(|e| *e.0 >= 0);
             match &mut self.mode {
                 Mode::Search { pattern, slot } => {
-                    for (&c, &v) in cols.iter().zip(row) {
-                        if c >= 0 {
-                            let p = pattern.position(lr, c).map_or(NONE, |p| p as u32);
-                            slot.push(p);
-                            self.count += 1;
-                            if p == NONE {
-                                self.missing += 1;
-                            } else {
-                                add_at(self.diag, self.off, p as usize, v);
-                            }
+                    for (&c, &v) in kept {
+                        let p = pattern.position(lr, c).map_or(NONE, |p| p as u32);
+                        slot.push(p);
+                        self.count += 1;
+                        if p == NONE {
+                            self.missing += 1;
+                        } else {
+                            add_at(self.diag, self.off, p as usize, v);
                         }
                     }
                 }
                 Mode::Values(slot) => {
-                    for (&c, &v) in cols.iter().zip(row) {
-                        if c >= 0 {
-                            let p = slot.get(self.count).copied().unwrap_or(NONE);
-                            self.count += 1;
-                            if p != NONE {
-                                add_at(self.diag, self.off, p as usize, v);
-                            }
+                    for (_, &v) in kept {
+                        let p = slot.get(self.count).copied().unwrap_or(NONE);
+                        self.count += 1;
+                        if p != NONE {
+                            add_at(self.diag, self.off, p as usize, v);
                         }
                     }
                 }
             }
-        }
+        });
     }
 }
 

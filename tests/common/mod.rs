@@ -124,6 +124,34 @@ pub fn case_with_tail(base: &str, name: &str, tail: &str) -> PathBuf {
     p
 }
 
+/// Runs `case` (a path below the repository) into `out` with `sets` (`key=value` overrides), PETSc
+/// `options` and `-log_view`; asserts success and returns the summary and the call counts of
+/// `events` ([`log_view_counts`]).
+pub fn run_with_events(
+    ranks: usize,
+    case: &str,
+    out: &Path,
+    sets: &[&str],
+    options: &[&str],
+    events: &[&str],
+) -> (serde_json::Value, Vec<usize>) {
+    let mut args = Vec::new();
+    for s in sets {
+        args.push("--set");
+        args.push(*s);
+    }
+    args.extend_from_slice(options);
+    args.push("-log_view");
+    let o = run(ranks, &repo().join(case), out, &args);
+    assert!(
+        o.status.success(),
+        "{case} {options:?} on {ranks} rank(s): {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let counts = log_view_counts(&String::from_utf8_lossy(&o.stdout), events);
+    (summary(out), counts)
+}
+
 /// Sums the call counts of each named event over all stages of a `-log_view` report.
 pub fn log_view_counts(stdout: &str, events: &[&str]) -> Vec<usize> {
     events
