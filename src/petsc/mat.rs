@@ -137,6 +137,15 @@ impl Mat {
         }
     }
 
+    /// Whether the matrix has been assembled (it then has its final pattern when new non-zeros
+    /// are an error, as with [`Mat::new_square`]).
+    pub fn is_assembled(&self) -> Result<bool> {
+        let mut b = to_bool(false);
+        // SAFETY: valid Mat, out-pointer.
+        unsafe { call!(MatAssembled(self.raw, &mut b))? };
+        Ok(b == to_bool(true))
+    }
+
     /// The matrix type name (e.g. `seqaij`, `mpiaij`, `mpibaij`).
     pub fn type_name(&self) -> Result<String> {
         let mut t: sys::MatType = std::ptr::null();

@@ -19,8 +19,9 @@
 //! entries are the distinct Jacobian entries whose row and column are both pressures (matrix or
 //! fracture), so the pattern stores their slots, and its own extra diagonal follows them.
 
+use super::JacobianInput;
 use crate::petsc::{self, CooLayout, Mat};
-use crate::system::{MatSink, StepInfo, System};
+use crate::system::MatSink;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -274,31 +275,21 @@ impl CooAssembly {
         }
     }
 
-    /// Assembles the Jacobian of `system` at `x` into `jac` with unit diagonals on the rows
-    /// `dirichlet`, and, with `fs = Some((matrix, rows, values))`, the fixed-stress matrix: the
-    /// pressure block of the Jacobian plus `values[k]` on the diagonal at "p"-split row `rows[k]`.
-    /// Collective over `world`.
-    #[allow(clippy::too_many_arguments)]
+    /// Assembles `input` into `jac` and, with `fs = Some((matrix, rows, values))`, the
+    /// fixed-stress matrix: the pressure block of the Jacobian plus `values[k]` on the diagonal at
+    /// "p"-split row `rows[k]`. Collective over `world`.
     pub fn assemble(
         &mut self,
-        system: &System,
-        x: &[f64],
-        step: StepInfo,
-        dirichlet: &[i32],
+        input: &JacobianInput,
         jac: &mut Mat,
         mut fs: Option<(&mut Mat, &[i32], &[f64])>,
         world: &SimpleCommunicator,
     ) -> petsc::Result<()> {
-        let evaluate = |sink: &mut CooSink| {
-            system.jacobian(x, step, sink);
-            for &g in dirichlet {
-                sink.add(&[g], &[g], &[1.0]);
-            }
-        };
+        let system = input.system;
         let mut same = false;
         if let (Some(p), false) = (&self.pattern, self.rebuild_always) {
             let mut sink = CooSink::values(&p.slot, &mut self.vals);
-            evaluate(&mut sink);
+            input.evaluate(&mut sink);
             same = sink.signature() == (p.hash, p.slot.len());
         }
         // Collective decision: every rank preallocates anew when any rank's pattern changed.
@@ -312,7 +303,7 @@ impl CooAssembly {
                 raw.reserve(p.slot.len());
             }
             let mut sink = CooSink::recording(&mut rows, &mut cols, &mut raw);
-            evaluate(&mut sink);
+            input.evaluate(&mut sink);
             let (hash, _) = sink.signature();
             let (lo, hi) = system.range;
             let (slot, mut urows, mut ucols) = compress(&rows, &cols, lo as i32, hi as i32);

@@ -23,9 +23,10 @@
 //! assembly, which preallocates anew.
 
 use super::coo::{for_each_row, hash_call, FNV_OFFSET};
+use super::JacobianInput;
 use crate::dof::DofMap;
 use crate::petsc::{self, LocalPattern, Mat, PetscError};
-use crate::system::{MatSink, StepInfo, System};
+use crate::system::MatSink;
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -191,8 +192,6 @@ pub struct DirectAssembly {
     fs: Option<FsMap>,
     remote: Remote,
     event_search: petsc::Event,
-    /// Number of position searches so far.
-    pub searches: usize,
     /// Search the positions at every assembly (`-fp_assembly_direct_search`: tests that path).
     search_always: bool,
 }
@@ -249,34 +248,23 @@ impl DirectAssembly {
             fs: None,
             remote: Remote::default(),
             event_search: petsc::Event::register("FpSlotSearch")?,
-            searches: 0,
             search_always,
         })
     }
 
-    /// Assembles the Jacobian of `system` at `x` into `jac` with unit diagonals on the rows
-    /// `dirichlet`, and, with `fs = Some((matrix, rows, values))`, the fixed-stress matrix: the
-    /// pressure block of the Jacobian plus `values[k]` on the diagonal at "p"-split row `rows[k]`.
-    /// The matrices must have been assembled before, with their final pattern. Collective over
-    /// `world`.
-    #[allow(clippy::too_many_arguments)]
+    /// Assembles `input` into `jac` and, with `fs = Some((matrix, rows, values))`, the
+    /// fixed-stress matrix: the pressure block of the Jacobian plus `values[k]` on the diagonal at
+    /// "p"-split row `rows[k]`. The matrices must have been assembled before, with their final
+    /// pattern. Collective over `world`.
     pub fn assemble(
         &mut self,
-        system: &System,
-        x: &[f64],
-        step: StepInfo,
-        dirichlet: &[i32],
+        input: &JacobianInput,
         jac: &mut Mat,
         mut fs: Option<(&mut Mat, &[i32], &[f64])>,
         world: &SimpleCommunicator,
     ) -> petsc::Result<Outcome> {
+        let system = input.system;
         let range = (system.range.0 as i32, system.range.1 as i32);
-        let evaluate = |sink: &mut DirectSink| {
-            system.jacobian(x, step, sink);
-            for &g in dirichlet {
-                sink.add(&[g], &[g], &[1.0]);
-            }
-        };
         let mut same = false;
         if let (Some(s), false) = (&self.slots, self.search_always) {
             let remote = &mut self.remote;
@@ -284,7 +272,7 @@ impl DirectAssembly {
                 diag.fill(0.0);
                 off.fill(0.0);
                 let mut sink = DirectSink::new(range, Mode::Values(&s.slot), diag, off, remote);
-                evaluate(&mut sink);
+                input.evaluate(&mut sink);
                 (sink.hash, sink.count)
             })?;
             same = signature == (s.hash, s.slot.len());
@@ -309,7 +297,7 @@ impl DirectAssembly {
                     slot: &mut slot,
                 };
                 let mut sink = DirectSink::new(range, mode, diag, off, remote);
-                evaluate(&mut sink);
+                input.evaluate(&mut sink);
                 (sink.hash, sink.missing)
             })?;
             missing = miss;
@@ -324,7 +312,6 @@ impl DirectAssembly {
                 slot,
                 lens: pattern.lens(),
             });
-            self.searches += 1;
             self.event_search.end()?;
         }
         // Collective: every rank falls back when any rank saw an entry outside its pattern.

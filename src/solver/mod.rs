@@ -274,21 +274,27 @@ pub struct Callbacks<'a> {
     pub schur_pre: Option<(Mat, f64)>,
     /// How the Jacobian is assembled, chosen at the first assembly ([`Callbacks::choose_assembly`]).
     assembly: Option<Assembly>,
-    /// `MatSetValues` assemblies done so far.
-    set_values_assemblies: usize,
     /// Fixed-stress extra diagonal: "p"-split rows of the owned cells and their values.
     fs_diagonal: (Vec<i32>, Vec<f64>),
 }
 
-/// The fixed-stress matrix with the rows and values of its extra diagonal, as the assembly
-/// routines take them.
-fn fixed_stress_args<'m>(
-    schur_pre: &'m mut Option<(Mat, f64)>,
-    diagonal: &'m (Vec<i32>, Vec<f64>),
-) -> Option<(&'m mut Mat, &'m [i32], &'m [f64])> {
-    schur_pre
-        .as_mut()
-        .map(|(sp, _)| (sp, &diagonal.0[..], &diagonal.1[..]))
+/// What an assembly evaluates: the Jacobian of `system` at `x` for `step`, with a unit diagonal
+/// on the (Dirichlet) rows `dirichlet`.
+pub struct JacobianInput<'a, 's> {
+    pub system: &'a System<'s>,
+    pub x: &'a [f64],
+    pub step: StepInfo,
+    pub dirichlet: &'a [i32],
+}
+
+impl JacobianInput<'_, '_> {
+    /// Feeds every entry to `sink`, Jacobian first, then the unit diagonals.
+    pub fn evaluate(&self, sink: &mut dyn MatSink) {
+        self.system.jacobian(self.x, self.step, sink);
+        for &g in self.dirichlet {
+            sink.add(&[g], &[g], &[1.0]);
+        }
+    }
 }
 
 /// The ways to assemble the Jacobian.
@@ -297,7 +303,7 @@ enum Assembly {
     SetValues,
     /// PETSc's coordinate interface ([`coo`]).
     Coo(coo::CooAssembly),
-    /// Straight into PETSc's storage after a first `MatSetValues` assembly ([`direct`]).
+    /// Straight into PETSc's storage once a `MatSetValues` assembly gave the pattern ([`direct`]).
     Direct(direct::DirectAssembly),
 }
 
@@ -372,7 +378,6 @@ impl<'a> Callbacks<'a> {
             event_jacobian: petsc::Event::register("FpJacobian")?,
             schur_pre: None,
             assembly: None,
-            set_values_assemblies: 0,
             fs_diagonal: (Vec::new(), Vec::new()),
         })
     }
@@ -417,63 +422,46 @@ impl Callbacks<'_> {
         )?))
     }
 
-    /// The rows with a unit diagonal (Dirichlet) of this step.
-    fn dirichlet_rows(&self) -> Vec<i32> {
-        self.step.borrow().dirichlet.iter().map(|d| d.0).collect()
-    }
-
-    /// COO assembly of the Jacobian and the fixed-stress matrix.
-    fn assemble_coo(
+    /// One assembly the way `assembly` says. Direct assembly goes through `MatSetValues` until
+    /// the Jacobian has its pattern (is assembled), and switches the run to COO when an entry
+    /// falls outside that pattern.
+    fn assemble_by(
         &mut self,
-        coo: &mut coo::CooAssembly,
+        assembly: &mut Assembly,
         xl: &[f64],
         info: StepInfo,
         jac: &mut Mat,
     ) -> petsc::Result<()> {
-        let dirichlet = self.dirichlet_rows();
-        let fs = fixed_stress_args(&mut self.schur_pre, &self.fs_diagonal);
-        coo.assemble(
-            self.system,
-            xl,
-            info,
-            &dirichlet,
-            jac,
-            fs,
-            &mpi::topology::SimpleCommunicator::world(),
-        )
-    }
-
-    /// Direct assembly ([`direct`]) once the matrices have their pattern; `MatSetValues` before,
-    /// COO from now on when an entry falls outside the stored pattern.
-    fn assemble_direct(
-        &mut self,
-        d: &mut direct::DirectAssembly,
-        xl: &[f64],
-        info: StepInfo,
-        jac: &mut Mat,
-    ) -> petsc::Result<Option<coo::CooAssembly>> {
-        if self.set_values_assemblies == 0 {
-            self.assemble_set_values(xl, info, jac)?;
-            self.set_values_assemblies += 1;
-            return Ok(None);
+        match assembly {
+            Assembly::SetValues => return self.assemble_set_values(xl, info, jac),
+            Assembly::Direct(_) if !jac.is_assembled()? => {
+                return self.assemble_set_values(xl, info, jac)
+            }
+            _ => {}
         }
-        let dirichlet = self.dirichlet_rows();
-        let fs = fixed_stress_args(&mut self.schur_pre, &self.fs_diagonal);
-        let outcome = d.assemble(
-            self.system,
-            xl,
-            info,
-            &dirichlet,
-            jac,
-            fs,
-            &mpi::topology::SimpleCommunicator::world(),
-        )?;
-        if outcome == direct::Outcome::Assembled {
-            return Ok(None);
+        let dirichlet: Vec<i32> = self.step.borrow().dirichlet.iter().map(|d| d.0).collect();
+        let input = JacobianInput {
+            system: self.system,
+            x: xl,
+            step: info,
+            dirichlet: &dirichlet,
+        };
+        let world = mpi::topology::SimpleCommunicator::world();
+        let mut fs = self
+            .schur_pre
+            .as_mut()
+            .map(|(sp, _)| (sp, &self.fs_diagonal.0[..], &self.fs_diagonal.1[..]));
+        if let Assembly::Direct(d) = assembly {
+            let fs_direct = fs.as_mut().map(|(sp, r, v)| (&mut **sp, *r, *v));
+            if d.assemble(&input, jac, fs_direct, &world)? == direct::Outcome::Assembled {
+                return Ok(());
+            }
+            *assembly = Assembly::Coo(coo::CooAssembly::new(false));
         }
-        let mut coo = coo::CooAssembly::new(false);
-        self.assemble_coo(&mut coo, xl, info, jac)?;
-        Ok(Some(coo))
+        if let Assembly::Coo(c) = assembly {
+            c.assemble(&input, jac, fs, &world)?;
+        }
+        Ok(())
     }
 
     /// The `MatSetValues` assembly: Jacobian and, in the same pass, the fixed-stress matrix; then
@@ -575,19 +563,9 @@ impl SnesCallbacks for Callbacks<'_> {
             Some(a) => a,
             None => self.choose_assembly(jac).map_err(fatal)?,
         };
-        match &mut assembly {
-            Assembly::Coo(coo) => self.assemble_coo(coo, &xl, info, jac).map_err(fatal)?,
-            Assembly::Direct(d) => {
-                if let Some(coo) = self.assemble_direct(d, &xl, info, jac).map_err(fatal)? {
-                    assembly = Assembly::Coo(coo);
-                }
-            }
-            Assembly::SetValues => {
-                self.assemble_set_values(&xl, info, jac).map_err(fatal)?;
-                self.set_values_assemblies += 1;
-            }
-        }
+        let assembled = self.assemble_by(&mut assembly, &xl, info, jac);
         self.assembly = Some(assembly);
+        assembled.map_err(fatal)?;
         self.event_jacobian.end().map_err(fatal)?;
         self.assembled_dt = Some(dt);
         let mut s = self.stats.borrow_mut();
