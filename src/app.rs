@@ -963,38 +963,23 @@ fn pressure_preallocation(
 ) -> (Vec<i32>, Vec<i32>) {
     let n = dofs.p_range(rank).1 + dofs.pf_range(rank).1;
     let first = dofs.p_split_first(rank);
-    let mut cols: Vec<Vec<i32>> = (0..n).map(|i| vec![(first + i) as i32]).collect();
-    let pairs = tpfa
-        .faces
-        .iter()
-        .map(|f| [dofs.p(f.cells[0]), dofs.p(f.cells[1])])
-        .chain(fracture_pairs.iter().copied());
-    for [a, b] in pairs {
-        let (sa, sb) = (dofs.p_split_of_global(a), dofs.p_split_of_global(b));
-        if sa < 0 || sb < 0 {
-            continue;
+    crate::system::count_pattern((first, first + n), dofs.global_size(), 1, |push| {
+        for i in first..first + n {
+            push(i as i32, &[i as i32]);
         }
-        for (me, other) in [(sa, sb), (sb, sa)] {
-            let i = me as usize;
-            if i >= first && i < first + n {
-                cols[i - first].push(other);
+        let pairs = tpfa
+            .faces
+            .iter()
+            .map(|f| [dofs.p(f.cells[0]), dofs.p(f.cells[1])])
+            .chain(fracture_pairs.iter().copied());
+        for [a, b] in pairs {
+            let (sa, sb) = (dofs.p_split_of_global(a), dofs.p_split_of_global(b));
+            if sa >= 0 && sb >= 0 {
+                push(sa, &[sb]);
+                push(sb, &[sa]);
             }
         }
-    }
-    let mut d = vec![0i32; n];
-    let mut o = vec![0i32; n];
-    for (i, c) in cols.iter_mut().enumerate() {
-        c.sort_unstable();
-        c.dedup();
-        for &j in c.iter() {
-            if (j as usize) >= first && (j as usize) < first + n {
-                d[i] += 1;
-            } else {
-                o[i] += 1;
-            }
-        }
-    }
-    (d, o)
+    })
 }
 
 /// Matrix pairs (global DOFs) of the split-node fracture terms: the 8 face DOFs of each fracture

@@ -2,7 +2,7 @@
 //! the face data of [`crate::system::FractureMechanics`], the mechanics boundary data moved to node
 //! copies, and the check that no piece of the body is cut loose.
 
-use super::{build, cut_pieces, split_mesh, FractureTopology};
+use super::{build_indexed, cut_pieces_indexed, split_mesh, EdgeIndex, FractureTopology};
 use crate::case::{Case, FracturePermeability};
 use crate::dof::PlateSpec;
 use crate::mesh::Mesh;
@@ -31,7 +31,9 @@ pub fn build_split(
 ) -> Result<SplitScene, String> {
     let src = case.source.display().to_string();
     let edges = mesh.constraint_edges.clone();
-    let topo = build(mesh, &edges).map_err(|e| format!("{src}: [[fracture]]: {e}"))?;
+    let index = EdgeIndex::of(mesh);
+    let topo =
+        build_indexed(mesh, &index, &edges).map_err(|e| format!("{src}: [[fracture]]: {e}"))?;
     let seg_frac = crate::scene::segment_fractures(case);
     let frac_of = |k: usize| &case.fractures[seg_frac[edges[k].1 as usize]];
     let p0 = case.flow.initial_pressure;
@@ -66,7 +68,8 @@ pub fn build_split(
     };
 
     // Pieces cut loose: no displacement condition and no normal stiffness on any of their faces.
-    let pieces = cut_pieces(mesh, &topo);
+    let pieces = cut_pieces_indexed(mesh, &index, &topo);
+    drop(index);
     if pieces.len() > 1 && plates.is_empty() {
         let mut piece_of = vec![0usize; mesh.num_cells()];
         for (i, p) in pieces.iter().enumerate() {

@@ -187,12 +187,52 @@ impl Dsu {
     }
 }
 
-/// Edge -> incident (cell, local edge index `j`: edge from vertex `j` to vertex `j+1 mod 3`).
-type EdgeMap = HashMap<(NodeId, NodeId), Vec<(CellId, u8)>>;
+/// An edge (sorted node pair), a triangle on it and the edge's local index there.
+type Incidence = ([NodeId; 2], CellId, u8);
 
-fn edge_map(mesh: &Mesh) -> Result<EdgeMap, FractureError> {
+/// The edges of a mesh: every incidence `(edge, cell, local edge j)` (edge `j` runs from vertex
+/// `j` to vertex `j + 1 mod 3`) sorted by edge, then cell ([`Mesh::edge_incidences`]), and where
+/// each edge's run of incidences starts. One sort instead of a hash map of vectors (1.5 million
+/// small allocations at 1M triangles).
+pub(crate) struct EdgeIndex {
+    inc: Vec<Incidence>,
+    /// Start of each edge's run in `inc`, then `inc.len()`.
+    runs: Vec<u32>,
+}
+
+impl EdgeIndex {
+    pub(crate) fn of(mesh: &Mesh) -> EdgeIndex {
+        let inc = mesh.edge_incidences();
+        let mut runs: Vec<u32> = Vec::with_capacity(inc.len() / 2 + 2);
+        for (k, e) in inc.iter().enumerate() {
+            if k == 0 || inc[k - 1].0 != e.0 {
+                runs.push(k as u32);
+            }
+        }
+        runs.push(inc.len() as u32);
+        EdgeIndex { inc, runs }
+    }
+
+    /// Every edge: its sorted node pair and its incidences `(cell, local edge)` in cell order.
+    fn edges(&self) -> impl Iterator<Item = ((NodeId, NodeId), &[Incidence])> {
+        self.runs.windows(2).map(|w| {
+            let run = &self.inc[w[0] as usize..w[1] as usize];
+            ((run[0].0[0], run[0].0[1]), run)
+        })
+    }
+
+    /// The incidences of edge `k` (a sorted pair), if it is an edge of the mesh.
+    fn get(&self, k: (NodeId, NodeId)) -> Option<&[Incidence]> {
+        let key = [k.0, k.1];
+        let starts = &self.runs[..self.runs.len() - 1];
+        let i = starts.partition_point(|&r| self.inc[r as usize].0 < key);
+        let run = &self.inc[*self.runs.get(i)? as usize..*self.runs.get(i + 1)? as usize];
+        (run.first()?.0 == key).then_some(run)
+    }
+}
+
+fn validate_mesh(mesh: &Mesh, index: &EdgeIndex) -> Result<(), FractureError> {
     let n = mesh.points.len();
-    let mut map: EdgeMap = HashMap::with_capacity(mesh.triangles.len() * 2);
     for (c, t) in mesh.triangles.iter().enumerate() {
         for &v in t {
             if v as usize >= n {
@@ -206,28 +246,23 @@ fn edge_map(mesh: &Mesh) -> Result<EdgeMap, FractureError> {
                 "triangle {c} has a repeated node: {t:?}"
             )));
         }
-        for j in 0..3 {
-            map.entry(key(t[j], t[(j + 1) % 3]))
-                .or_default()
-                .push((c as CellId, j as u8));
-        }
     }
-    for (k, v) in &map {
-        if v.len() > 2 {
+    for (k, run) in index.edges() {
+        if run.len() > 2 {
             return Err(FractureError::BadMesh(format!(
                 "edge {k:?} is shared by {} triangles",
-                v.len()
+                run.len()
             )));
         }
     }
-    Ok(map)
+    Ok(())
 }
 
 /// Nodes on the outer boundary (ends of edges with one triangle).
-fn boundary_nodes(mesh: &Mesh, map: &EdgeMap) -> Vec<bool> {
+fn boundary_nodes(mesh: &Mesh, index: &EdgeIndex) -> Vec<bool> {
     let mut on = vec![false; mesh.points.len()];
-    for (k, v) in map {
-        if v.len() == 1 {
+    for (k, run) in index.edges() {
+        if run.len() == 1 {
             on[k.0 as usize] = true;
             on[k.1 as usize] = true;
         }
@@ -250,10 +285,19 @@ pub fn build(
     mesh: &Mesh,
     fracture_edges: &[([NodeId; 2], u32)],
 ) -> Result<FractureTopology, FractureError> {
+    build_indexed(mesh, &EdgeIndex::of(mesh), fracture_edges)
+}
+
+/// [`build`] with the mesh's [`EdgeIndex`].
+pub(crate) fn build_indexed(
+    mesh: &Mesh,
+    index: &EdgeIndex,
+    fracture_edges: &[([NodeId; 2], u32)],
+) -> Result<FractureTopology, FractureError> {
     let n_nodes = mesh.points.len();
     let n_cells = mesh.triangles.len();
-    let map = edge_map(mesh)?;
-    let on_boundary = boundary_nodes(mesh, &map);
+    validate_mesh(mesh, index)?;
+    let on_boundary = boundary_nodes(mesh, index);
     let pt = |v: NodeId| mesh.points[v as usize];
 
     // Validate the fracture edges.
@@ -278,7 +322,7 @@ pub fn build(
         }
         let (pa, pb) = (pt(a), pt(b));
         let (ax, ay, bx, by) = (pa[0], pa[1], pb[0], pb[1]);
-        match map.get(&key(a, b)).map(|v| v.len()) {
+        match index.get(key(a, b)).map(|v| v.len()) {
             None => {
                 return Err(FractureError::NotAMeshEdge {
                     index: i,
@@ -316,11 +360,11 @@ pub fn build(
 
     // Sector rule: union the corners of the same node across every interior non-fracture edge.
     let mut dsu = Dsu::new(3 * n_cells);
-    for (k, v) in &map {
-        if v.len() != 2 || frac_index.contains_key(k) {
+    for (k, v) in index.edges() {
+        if v.len() != 2 || frac_index.contains_key(&k) {
             continue;
         }
-        let (c1, c2) = (v[0].0 as usize, v[1].0 as usize);
+        let (c1, c2) = (v[0].1 as usize, v[1].1 as usize);
         let (t1, t2) = (&mesh.triangles[c1], &mesh.triangles[c2]);
         for node in [k.0, k.1] {
             dsu.union(
@@ -383,10 +427,10 @@ pub fn build(
     let mut face_copies = Vec::with_capacity(fracture_edges.len());
     let mut per_node: Vec<Vec<u32>> = vec![Vec::new(); n_nodes];
     for (i, &([a, b], f)) in fracture_edges.iter().enumerate() {
-        let inc = &map[&key(a, b)];
+        let inc = index.get(key(a, b)).unwrap_or_default();
         let mut plus = None;
         let mut minus = None;
-        for &(c, j) in inc {
+        for &(_, c, j) in inc {
             let t = &mesh.triangles[c as usize];
             // Edge j of a CCW triangle runs t[j] -> t[j+1] with the triangle on its left.
             if t[j as usize] == a {
@@ -479,36 +523,40 @@ pub fn fracture_edges_from_mesh(mesh: &Mesh) -> Vec<([NodeId; 2], u32)> {
 /// cell. More than one piece means the fractures cut the body through (rigid-body modes possible
 /// when the fractures carry no stiffness).
 pub fn cut_pieces(mesh: &Mesh, topo: &FractureTopology) -> Vec<Vec<CellId>> {
+    cut_pieces_indexed(mesh, &EdgeIndex::of(mesh), topo)
+}
+
+/// [`cut_pieces`] with the mesh's [`EdgeIndex`].
+pub(crate) fn cut_pieces_indexed(
+    mesh: &Mesh,
+    index: &EdgeIndex,
+    topo: &FractureTopology,
+) -> Vec<Vec<CellId>> {
     let n_cells = mesh.triangles.len();
-    let frac: std::collections::HashSet<(NodeId, NodeId)> = topo
+    let mut frac: Vec<(NodeId, NodeId)> = topo
         .cells
         .iter()
         .map(|c| key(c.nodes[0], c.nodes[1]))
         .collect();
-    let mut owner: HashMap<(NodeId, NodeId), CellId> = HashMap::new();
+    frac.sort_unstable();
     let mut dsu = Dsu::new(n_cells);
-    for (c, t) in mesh.triangles.iter().enumerate() {
-        for j in 0..3 {
-            let k = key(t[j], t[(j + 1) % 3]);
-            if frac.contains(&k) {
-                continue;
-            }
-            if let Some(&o) = owner.get(&k) {
-                dsu.union(o, c as CellId);
-            } else {
-                owner.insert(k, c as CellId);
-            }
+    for (k, run) in index.edges() {
+        if run.len() < 2 || frac.binary_search(&k).is_ok() {
+            continue;
+        }
+        for w in run.windows(2) {
+            dsu.union(w[0].1, w[1].1);
         }
     }
-    let mut piece_of_root: HashMap<u32, usize> = HashMap::new();
+    let mut piece_of_root = vec![usize::MAX; n_cells];
     let mut pieces: Vec<Vec<CellId>> = Vec::new();
     for c in 0..n_cells as u32 {
-        let r = dsu.find(c);
-        let p = *piece_of_root.entry(r).or_insert_with(|| {
+        let r = dsu.find(c) as usize;
+        if piece_of_root[r] == usize::MAX {
+            piece_of_root[r] = pieces.len();
             pieces.push(Vec::new());
-            pieces.len() - 1
-        });
-        pieces[p].push(c);
+        }
+        pieces[piece_of_root[r]].push(c);
     }
     pieces
 }
