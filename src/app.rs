@@ -471,22 +471,28 @@ struct OutputShared {
     locator: Option<crate::mesh::CellLocator>,
 }
 
-/// Rank 0's output writer. Each output time is written on a thread of its own while the run goes
-/// on: at a million triangles an output time is about 400 MB of VTU, and writing it waits mostly
-/// for the disk (about 1.9 s on this machine, of which 0.3 s derived fields and 0.6 s encoding).
-/// One output time at a time, in order: the next one, the end of the run and every early return
-/// (`Drop`) wait for the one before, so a run that stops keeps every output it had started.
+/// Rank 0's output writer. When a core is free for it, each output time is written on a thread of
+/// its own while the run goes on: at a million triangles an output time is about 400 MB of VTU,
+/// and writing it waits mostly for the disk (1.3 to 4 s on this machine, of which 0.3 s derived
+/// fields and about 0.6 s encoding). One output time at a time, in order: the next one, the end of
+/// the run and every early return (`Drop`) wait for the one before, so a run that stops keeps
+/// every output it had started. Without a free core the thread would take rank 0's core from the
+/// solver while the other ranks wait for it (measured on 2 ranks and 2 cores: output 3.1-3.8 s to
+/// 1.4-1.6 s, assembly 3.3-3.4 s to 4.8-5.1 s, the same total), so it writes in the caller.
 struct OutputWriter {
     shared: std::sync::Arc<OutputShared>,
+    /// Write on a thread (a core is free for it) or in the caller.
+    background: bool,
     /// The PVD index, here when no write is under way.
     pvd: Option<Pvd>,
     pending: Option<std::thread::JoinHandle<(Pvd, Result<(), AppError>)>>,
 }
 
 impl OutputWriter {
-    fn new(shared: OutputShared, pvd: Pvd) -> OutputWriter {
+    fn new(shared: OutputShared, pvd: Pvd, background: bool) -> OutputWriter {
         OutputWriter {
             shared: std::sync::Arc::new(shared),
+            background,
             pvd: Some(pvd),
             pending: None,
         }
@@ -538,6 +544,11 @@ impl OutputWriter {
             );
             (pvd, result)
         };
+        if !self.background {
+            let (pvd, result) = job();
+            self.pvd = Some(pvd);
+            return result;
+        }
         let handle = std::thread::Builder::new()
             .name("fracporo-output".into())
             .spawn(job)
@@ -1791,8 +1802,14 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         }
         qh.push((t, q));
     };
-    // Rank 0 writes the output times on a thread of its own ([`OutputWriter`]). The cells of the
-    // line samples' points are found through one bucket grid for the whole run.
+    // Rank 0 writes the output times, on a thread of its own when a core is free for it
+    // ([`OutputWriter`]). The cells of the line samples' points are found through one bucket grid
+    // for the whole run.
+    // A core is free for the writer when this process may run on more cores than there are ranks
+    // on its node (the affinity mask counts: a rank bound to one core has none to spare).
+    let node_ranks = world.split_shared(rank as i32).size() as usize;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let background = cores > node_ranks;
     let mut writer = (rank == 0 && case.output.vtu).then(|| {
         let shared = OutputShared {
             dir: out_dir.clone(),
@@ -1807,7 +1824,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
             lines: case.output.lines.clone(),
             locator: (!case.output.lines.is_empty()).then(|| crate::mesh::CellLocator::new(mesh)),
         };
-        OutputWriter::new(shared, pvd)
+        OutputWriter::new(shared, pvd, background)
     });
     // Starts one output time (rank 0) inside the Output stage and counts the time the run waits
     // for it.
