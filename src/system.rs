@@ -238,6 +238,24 @@ pub struct System<'a> {
     pub layout: LocalLayout,
     /// Owned global DOF range.
     pub range: (usize, usize),
+    /// Field loads of `cells` at the time of the last residual ([`FieldLoads`]).
+    loads: std::sync::Mutex<FieldLoads>,
+}
+
+/// The loads that depend on position and time only, per owned cell, at one time: the element
+/// vectors of a body-force field and the quadrature of a source field (7-point rules of an
+/// arbitrary function, the most expensive part of the residual of a manufactured solution: 1.4 s of
+/// a 1.1M-triangle poroelastic residual evaluation). Every Newton iteration, line search and mass
+/// balance of a step evaluates the residual at the same time: these are computed once per time
+/// and give the same bits.
+#[derive(Default)]
+struct FieldLoads {
+    /// `f64::to_bits` of the time of `body` / `source`, if computed.
+    body_time: Option<u64>,
+    body: Vec<[f64; 6]>,
+    source_time: Option<u64>,
+    /// (area, mean of the source over the cell) per owned cell.
+    source: Vec<(f64, f64)>,
 }
 
 /// Local (ghosted) value layout: the global DOFs a rank reads, and where each node/cell lives.
@@ -473,7 +491,55 @@ impl<'a> System<'a> {
             fracture_faces,
             layout,
             range,
+            loads: Default::default(),
         }
+    }
+
+    /// `loads` with the body-force field's element vectors at `time` (when there is one).
+    fn refresh_body_loads(&self, loads: &mut FieldLoads, time: f64) {
+        let Some(MechanicsData {
+            body_force: BodyForce::Field(f),
+            ..
+        }) = &self.mech
+        else {
+            return;
+        };
+        if loads.body_time == Some(time.to_bits()) {
+            return;
+        }
+        loads.body.clear();
+        loads.body.extend(
+            self.cells.iter().map(|&c| {
+                mechanics::element_body_force_fn(&self.mesh.cell_coords(c), |p| f(p, time))
+            }),
+        );
+        loads.body_time = Some(time.to_bits());
+    }
+
+    /// `loads` with the source field's cell integrals at `time` (when there is one).
+    fn refresh_source_loads(&self, loads: &mut FieldLoads, time: f64) {
+        let Some(src) = self.flow.as_ref().and_then(|f| f.source.as_ref()) else {
+            return;
+        };
+        if loads.source_time == Some(time.to_bits()) {
+            return;
+        }
+        loads.source.clear();
+        loads.source.extend(self.cells.iter().map(|&c| {
+            let xc = self.mesh.cell_coords(c);
+            let (area, _) = crate::geometry::p1_gradients(&xc);
+            let q: f64 = crate::physics::quadrature::triangle_rule(5)
+                .iter()
+                .map(|&(l, w)| {
+                    w * src(
+                        crate::physics::quadrature::barycentric_to_point(&xc, l),
+                        time,
+                    )
+                })
+                .sum();
+            (area, q)
+        }));
+        loads.source_time = Some(time.to_bits());
     }
 
     fn u_rows(&self, t: &[u32; 3]) -> [i32; 6] {
@@ -529,21 +595,24 @@ impl<'a> System<'a> {
         sink: &mut dyn VecSink,
     ) -> Result<(), DomainError> {
         let coupled = self.mech.is_some() && self.flow.is_some();
+        let mut loads = self
+            .loads
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         if let Some(m) = &self.mech {
             let (b, p0) = match &self.flow {
                 Some(f) => (f.biot_coefficient, f.initial_pressure),
                 None => (0.0, 0.0),
             };
-            for &c in &self.cells {
+            self.refresh_body_loads(&mut loads, step.time);
+            for (i, &c) in self.cells.iter().enumerate() {
                 let t = &self.mesh.triangles[c as usize];
                 let xc = self.mesh.cell_coords(c);
                 let ke = mechanics::element_stiffness(&xc, &m.d);
                 let ue = self.u_values(t, x);
                 let fe = match &m.body_force {
                     BodyForce::Constant(f) => mechanics::element_body_force(&xc, *f),
-                    BodyForce::Field(f) => {
-                        mechanics::element_body_force_fn(&xc, |p| f(p, step.time))
-                    }
+                    BodyForce::Field(_) => loads.body[i],
                 };
                 let mut re = [0.0; 6];
                 for i in 0..6 {
@@ -672,19 +741,9 @@ impl<'a> System<'a> {
                     sink.add(&[self.dofs.p(w.cell)], &[sc * dt * r]);
                 }
             }
-            if let (Some(src), true) = (&f.source, dt > 0.0) {
-                for &c in &self.cells {
-                    let xc = self.mesh.cell_coords(c);
-                    let (area, _) = crate::geometry::p1_gradients(&xc);
-                    let q: f64 = crate::physics::quadrature::triangle_rule(5)
-                        .iter()
-                        .map(|&(l, w)| {
-                            w * src(
-                                crate::physics::quadrature::barycentric_to_point(&xc, l),
-                                step.time,
-                            )
-                        })
-                        .sum();
+            if f.source.is_some() && dt > 0.0 {
+                self.refresh_source_loads(&mut loads, step.time);
+                for (&c, &(area, q)) in self.cells.iter().zip(&loads.source) {
                     sink.add(&[self.dofs.p(c)], &[-sc * dt * area * q]);
                 }
             }
@@ -1617,6 +1676,41 @@ mod tests {
         for i in 0..n {
             assert!(((r2[i] - r1[i]) - (r1[i] - r0[i])).abs() <= 1e-9 * scale);
         }
+    }
+
+    /// The field loads are computed once per time: a residual at a time already seen, after
+    /// another time, is bit for bit that of a new system (and so of the loads computed anew).
+    #[test]
+    fn residual_reuses_its_field_loads_only_at_the_same_time() {
+        let mesh = small_mesh();
+        let part = Partition::from_cell_owner(&mesh, 1, vec![0; 4]);
+        let dofs = DofMap::new(
+            &part,
+            Fields {
+                displacement: true,
+                pressure: true,
+            },
+        );
+        let n = dofs.global_size();
+        let r = |sys: &System, time: f64| {
+            let m = sys.layout.global.len();
+            let x: Vec<f64> = (0..m).map(|i| 1e-3 * (i as f64 - 4.0)).collect();
+            let old = vec![0.0; m];
+            let mut s = DenseSink::new_vector(n);
+            sys.residual(&x, &old, StepInfo { dt: 5.0, time }, &mut s)
+                .unwrap();
+            s.data
+        };
+        let sys = system(&mesh, &dofs, &part, true, true);
+        let (a, b, a2, b2) = (r(&sys, 5.0), r(&sys, 7.5), r(&sys, 5.0), r(&sys, 7.5));
+        let fresh = |time| r(&system(&mesh, &dofs, &part, true, true), time);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&fresh(5.0)));
+        assert_eq!(bits(&a2), bits(&a));
+        assert_eq!(bits(&b), bits(&fresh(7.5)));
+        assert_eq!(bits(&b2), bits(&b));
+        // Both loads depend on the time here, so the two residuals differ.
+        assert_ne!(bits(&a), bits(&b));
     }
 
     /// Local conservation by construction: every residual contribution that couples two pressure
