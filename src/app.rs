@@ -127,7 +127,6 @@ pub fn build_mesh(case: &Case) -> Result<Mesh, AppError> {
 }
 
 /// The fields of the whole mesh at one time, on every rank (the mesh is replicated).
-#[derive(Clone)]
 struct Fieldset {
     /// Displacement per node (empty without mechanics).
     u: Vec<[f64; 2]>,
@@ -455,116 +454,6 @@ fn quantities(
     q
 }
 
-/// What every output time of a run shares: the mesh, the partition, the material and the exact
-/// solution, the fracture lines and the line samples (owned copies, for the writer's thread).
-struct OutputShared {
-    dir: PathBuf,
-    case_name: String,
-    mesh: Mesh,
-    cell_owner: Vec<u32>,
-    d: Option<nalgebra::Matrix3<f64>>,
-    biot: f64,
-    p0: f64,
-    exact: Option<Exact>,
-    fracture_lines: Vec<[u32; 2]>,
-    lines: Vec<case::SampleLine>,
-    locator: Option<crate::mesh::CellLocator>,
-}
-
-/// Rank 0's output writer. When a core is free for it, each output time is written on a thread of
-/// its own while the run goes on: at a million triangles an output time is about 400 MB of VTU,
-/// and writing it waits mostly for the disk (1.3 to 4 s on this machine, of which 0.3 s derived
-/// fields and about 0.6 s encoding). One output time at a time, in order: the next one, the end of
-/// the run and every early return (`Drop`) wait for the one before, so a run that stops keeps
-/// every output it had started. Without a free core the thread would take rank 0's core from the
-/// solver while the other ranks wait for it (measured on 2 ranks and 2 cores: output 3.1-3.8 s to
-/// 1.4-1.6 s, assembly 3.3-3.4 s to 4.8-5.1 s, the same total), so it writes in the caller.
-struct OutputWriter {
-    shared: std::sync::Arc<OutputShared>,
-    /// Write on a thread (a core is free for it) or in the caller.
-    background: bool,
-    /// The PVD index, here when no write is under way.
-    pvd: Option<Pvd>,
-    pending: Option<std::thread::JoinHandle<(Pvd, Result<(), AppError>)>>,
-}
-
-impl OutputWriter {
-    fn new(shared: OutputShared, pvd: Pvd, background: bool) -> OutputWriter {
-        OutputWriter {
-            shared: std::sync::Arc::new(shared),
-            background,
-            pvd: Some(pvd),
-            pending: None,
-        }
-    }
-
-    /// Waits for the output time under way, if any, and returns its error.
-    fn wait(&mut self) -> Result<(), AppError> {
-        let Some(h) = self.pending.take() else {
-            return Ok(());
-        };
-        let (pvd, result) = h
-            .join()
-            .map_err(|_| AppError::Run("the output thread panicked".into()))?;
-        self.pvd = Some(pvd);
-        result
-    }
-
-    /// Starts writing output time `index` (time `t`; `fractures`: the fracture VTU's cell
-    /// arrays) once the one before is written.
-    fn submit(
-        &mut self,
-        index: usize,
-        t: f64,
-        fs: Fieldset,
-        fractures: Vec<CellArray>,
-    ) -> Result<(), AppError> {
-        self.wait()?;
-        let mut pvd = self
-            .pvd
-            .take()
-            .ok_or_else(|| AppError::Run("the output index was lost".into()))?;
-        let sh = self.shared.clone();
-        let job = move || {
-            let result = write_output(
-                &sh.dir,
-                &sh.case_name,
-                index,
-                t,
-                &sh.mesh,
-                &sh.cell_owner,
-                &fs,
-                sh.d.as_ref(),
-                sh.biot,
-                sh.p0,
-                sh.exact.as_ref(),
-                (&sh.fracture_lines, &fractures),
-                sh.locator.as_ref().map(|loc| (&sh.lines[..], loc)),
-                &mut pvd,
-            );
-            (pvd, result)
-        };
-        if !self.background {
-            let (pvd, result) = job();
-            self.pvd = Some(pvd);
-            return result;
-        }
-        let handle = std::thread::Builder::new()
-            .name("fracporo-output".into())
-            .spawn(job)
-            .map_err(|e| AppError::Run(format!("cannot start the output thread: {e}")))?;
-        self.pending = Some(handle);
-        Ok(())
-    }
-}
-
-impl Drop for OutputWriter {
-    fn drop(&mut self) {
-        // An early return: the output time under way is finished (its error is the lesser one).
-        let _ = self.wait();
-    }
-}
-
 /// Writes one output time: the VTU of the matrix and the updated PVD index (both atomically).
 #[allow(clippy::too_many_arguments)]
 fn write_output(
@@ -573,7 +462,7 @@ fn write_output(
     index: usize,
     t: f64,
     mesh: &Mesh,
-    cell_owner: &[u32],
+    part: &Partition,
     fs: &Fieldset,
     d: Option<&nalgebra::Matrix3<f64>>,
     biot: f64,
@@ -589,7 +478,7 @@ fn write_output(
             write_line_sample(dir, case_name, index, t, mesh, locator, fs, l)?;
         }
     }
-    let rank_of: Vec<f64> = cell_owner.iter().map(|&o| o as f64).collect();
+    let rank_of: Vec<f64> = part.cell_owner.iter().map(|&o| o as f64).collect();
     let mut strain = Vec::new();
     let mut stress = Vec::new();
     let mut total = Vec::new();
@@ -1571,7 +1460,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 .any(|&o| (o - t).abs() <= 1e-12 * t.abs().max(1.0))
     };
     let mut summary = Summary::new(&case_name, case.title.as_deref().unwrap_or(&case_name));
-    let pvd = Pvd::new(out_dir.join(format!("{case_name}.pvd")));
+    let mut pvd = Pvd::new(out_dir.join(format!("{case_name}.pvd")));
     if rank == 0 {
         std::fs::create_dir_all(&out_dir).map_err(|e| {
             AppError::Run(format!(
@@ -1802,43 +1691,41 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         }
         qh.push((t, q));
     };
-    // Rank 0 writes the output times, on a thread of its own when a core is free for it
-    // ([`OutputWriter`]). The cells of the line samples' points are found through one bucket grid
-    // for the whole run.
-    // A core is free for the writer when this process may run on more cores than there are ranks
-    // on its node (the affinity mask counts: a rank bound to one core has none to spare).
-    let node_ranks = world.split_shared(rank as i32).size() as usize;
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let background = cores > node_ranks;
-    let mut writer = (rank == 0 && case.output.vtu).then(|| {
-        let shared = OutputShared {
-            dir: out_dir.clone(),
-            case_name: case_name.clone(),
-            mesh: mesh.clone(),
-            cell_owner: part.cell_owner.clone(),
-            d: d_matrix,
-            biot,
-            p0,
-            exact: exact.clone(),
-            fracture_lines: fracture_lines.clone(),
-            lines: case.output.lines.clone(),
-            locator: (!case.output.lines.is_empty()).then(|| crate::mesh::CellLocator::new(mesh)),
-        };
-        OutputWriter::new(shared, pvd, background)
-    });
-    // Starts one output time (rank 0) inside the Output stage and counts the time the run waits
-    // for it.
+    // The cells of the line samples' points are found through one bucket grid for the whole run
+    // (rank 0 writes; the mesh does not change).
+    let line_locator =
+        (rank == 0 && !case.output.lines.is_empty()).then(|| crate::mesh::CellLocator::new(mesh));
+    // Writes one output time (rank 0) inside the Output stage and counts its time.
     let emit = |t: f64,
                 fs: &Fieldset,
-                writer: &mut Option<OutputWriter>,
+                pvd: &mut Pvd,
                 index: &mut usize,
                 elapsed: &mut f64|
      -> Result<(), AppError> {
         stage_output.push()?;
         let t0 = Instant::now();
-        if let Some(w) = writer.as_mut() {
-            let fractures = fracture_cell_data(&system, fs, &fracture_apertures);
-            w.submit(*index, t, fs.clone(), fractures)?;
+        if rank == 0 {
+            write_output(
+                &out_dir,
+                &case_name,
+                *index,
+                t,
+                mesh,
+                &part,
+                fs,
+                d_matrix.as_ref(),
+                biot,
+                p0,
+                exact.as_ref(),
+                (
+                    &fracture_lines,
+                    &fracture_cell_data(&system, fs, &fracture_apertures),
+                ),
+                line_locator
+                    .as_ref()
+                    .map(|loc| (&case.output.lines[..], loc)),
+                pvd,
+            )?;
         }
         *index += 1;
         *elapsed += t0.elapsed().as_secs_f64();
@@ -1858,7 +1745,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         let fs = gather_fields(world, mesh, &part, &dofs, rank, &x)?;
         record(0.0, &fs, &mut summary, &mut qoi_history);
         if case.output.vtu {
-            emit(0.0, &fs, &mut writer, &mut out_index, &mut t_output)?;
+            emit(0.0, &fs, &mut pvd, &mut out_index, &mut t_output)?;
         }
     }
     let failure: Option<String> = 'time: {
@@ -1902,7 +1789,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                         let fs = gather_fields(world, mesh, &part, &dofs, rank, &x)?;
                         record(acc.t, &fs, &mut summary, &mut qoi_history);
                         if case.output.vtu && output_now {
-                            emit(acc.t, &fs, &mut writer, &mut out_index, &mut t_output)?;
+                            emit(acc.t, &fs, &mut pvd, &mut out_index, &mut t_output)?;
                         }
                     }
                     if step_index >= case::MAX_STEPS && !stepper.done() {
@@ -1935,12 +1822,6 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         }
         None
     };
-    // The last output time is written before the summary (and before a failure is reported).
-    if let Some(w) = writer.as_mut() {
-        let t0 = Instant::now();
-        w.wait()?;
-        t_output += t0.elapsed().as_secs_f64();
-    }
     summary.step_cuts = stepper.total_cuts as u64;
     summary.failed_newton_iterations = failed_iterations.0 as u64;
     summary.failed_krylov_iterations = failed_iterations.1 as u64;
