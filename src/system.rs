@@ -1646,9 +1646,8 @@ mod tests {
         }
     }
 
-    /// The residual is affine in x (linear physics): R(2x) - R(x) = R(x) - R(0).
-    #[test]
-    fn residual_is_affine_for_linear_physics() {
+    /// The small mesh on one rank with displacement and pressure DOFs.
+    fn coupled_on_one_rank() -> (Mesh, Partition, DofMap) {
         let mesh = small_mesh();
         let part = Partition::from_cell_owner(&mesh, 1, vec![0; 4]);
         let dofs = DofMap::new(
@@ -1658,6 +1657,13 @@ mod tests {
                 pressure: true,
             },
         );
+        (mesh, part, dofs)
+    }
+
+    /// The residual is affine in x (linear physics): R(2x) - R(x) = R(x) - R(0).
+    #[test]
+    fn residual_is_affine_for_linear_physics() {
+        let (mesh, part, dofs) = coupled_on_one_rank();
         let sys = system(&mesh, &dofs, &part, true, true);
         let n = dofs.global_size();
         let m = sys.layout.global.len();
@@ -1682,15 +1688,7 @@ mod tests {
     /// another time, is bit for bit that of a new system (and so of the loads computed anew).
     #[test]
     fn residual_reuses_its_field_loads_only_at_the_same_time() {
-        let mesh = small_mesh();
-        let part = Partition::from_cell_owner(&mesh, 1, vec![0; 4]);
-        let dofs = DofMap::new(
-            &part,
-            Fields {
-                displacement: true,
-                pressure: true,
-            },
-        );
+        let (mesh, part, dofs) = coupled_on_one_rank();
         let n = dofs.global_size();
         let r = |sys: &System, time: f64| {
             let m = sys.layout.global.len();
