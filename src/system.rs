@@ -250,12 +250,37 @@ pub struct System<'a> {
 /// and give the same bits.
 #[derive(Default)]
 struct FieldLoads {
-    /// `f64::to_bits` of the time of `body` / `source`, if computed.
-    body_time: Option<u64>,
-    body: Vec<[f64; 6]>,
-    source_time: Option<u64>,
-    /// (area, mean of the source over the cell) per owned cell.
-    source: Vec<(f64, f64)>,
+    body: PerTime<[f64; 6]>,
+    /// (area, mean of the source over the cell).
+    source: PerTime<(f64, f64)>,
+}
+
+/// Values per owned cell at one time, computed again only for another time.
+struct PerTime<T> {
+    /// `f64::to_bits` of the time of `values`, if computed.
+    time: Option<u64>,
+    values: Vec<T>,
+}
+
+impl<T> Default for PerTime<T> {
+    fn default() -> Self {
+        PerTime {
+            time: None,
+            values: Vec::new(),
+        }
+    }
+}
+
+impl<T> PerTime<T> {
+    /// The value of every cell of `cells` at `time`, from `f` unless they are those of `time`.
+    fn at(&mut self, time: f64, cells: &[u32], f: impl FnMut(u32) -> T) -> &[T] {
+        if self.time != Some(time.to_bits()) {
+            self.values.clear();
+            self.values.extend(cells.iter().copied().map(f));
+            self.time = Some(time.to_bits());
+        }
+        &self.values
+    }
 }
 
 /// Local (ghosted) value layout: the global DOFs a rank reads, and where each node/cell lives.
@@ -495,51 +520,20 @@ impl<'a> System<'a> {
         }
     }
 
-    /// `loads` with the body-force field's element vectors at `time` (when there is one).
-    fn refresh_body_loads(&self, loads: &mut FieldLoads, time: f64) {
-        let Some(MechanicsData {
-            body_force: BodyForce::Field(f),
-            ..
-        }) = &self.mech
-        else {
-            return;
-        };
-        if loads.body_time == Some(time.to_bits()) {
-            return;
-        }
-        loads.body.clear();
-        loads.body.extend(
-            self.cells.iter().map(|&c| {
-                mechanics::element_body_force_fn(&self.mesh.cell_coords(c), |p| f(p, time))
-            }),
-        );
-        loads.body_time = Some(time.to_bits());
-    }
-
-    /// `loads` with the source field's cell integrals at `time` (when there is one).
-    fn refresh_source_loads(&self, loads: &mut FieldLoads, time: f64) {
-        let Some(src) = self.flow.as_ref().and_then(|f| f.source.as_ref()) else {
-            return;
-        };
-        if loads.source_time == Some(time.to_bits()) {
-            return;
-        }
-        loads.source.clear();
-        loads.source.extend(self.cells.iter().map(|&c| {
-            let xc = self.mesh.cell_coords(c);
-            let (area, _) = crate::geometry::p1_gradients(&xc);
-            let q: f64 = crate::physics::quadrature::triangle_rule(5)
-                .iter()
-                .map(|&(l, w)| {
-                    w * src(
-                        crate::physics::quadrature::barycentric_to_point(&xc, l),
-                        time,
-                    )
-                })
-                .sum();
-            (area, q)
-        }));
-        loads.source_time = Some(time.to_bits());
+    /// (area, mean of `src` at `time`) of cell `c`.
+    fn source_integral(&self, src: &ScalarField, c: u32, time: f64) -> (f64, f64) {
+        let xc = self.mesh.cell_coords(c);
+        let (area, _) = crate::geometry::p1_gradients(&xc);
+        let q: f64 = crate::physics::quadrature::triangle_rule(5)
+            .iter()
+            .map(|&(l, w)| {
+                w * src(
+                    crate::physics::quadrature::barycentric_to_point(&xc, l),
+                    time,
+                )
+            })
+            .sum();
+        (area, q)
     }
 
     fn u_rows(&self, t: &[u32; 3]) -> [i32; 6] {
@@ -595,24 +589,30 @@ impl<'a> System<'a> {
         sink: &mut dyn VecSink,
     ) -> Result<(), DomainError> {
         let coupled = self.mech.is_some() && self.flow.is_some();
-        let mut loads = self
+        let mut guard = self
             .loads
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let loads = &mut *guard;
         if let Some(m) = &self.mech {
             let (b, p0) = match &self.flow {
                 Some(f) => (f.biot_coefficient, f.initial_pressure),
                 None => (0.0, 0.0),
             };
-            self.refresh_body_loads(&mut loads, step.time);
-            for (i, &c) in self.cells.iter().enumerate() {
+            let body = match &m.body_force {
+                BodyForce::Field(f) => loads.body.at(step.time, &self.cells, |c| {
+                    mechanics::element_body_force_fn(&self.mesh.cell_coords(c), |p| f(p, step.time))
+                }),
+                BodyForce::Constant(_) => &[],
+            };
+            for (k, &c) in self.cells.iter().enumerate() {
                 let t = &self.mesh.triangles[c as usize];
                 let xc = self.mesh.cell_coords(c);
                 let ke = mechanics::element_stiffness(&xc, &m.d);
                 let ue = self.u_values(t, x);
                 let fe = match &m.body_force {
                     BodyForce::Constant(f) => mechanics::element_body_force(&xc, *f),
-                    BodyForce::Field(_) => loads.body[i],
+                    BodyForce::Field(_) => body[k],
                 };
                 let mut re = [0.0; 6];
                 for i in 0..6 {
@@ -741,9 +741,11 @@ impl<'a> System<'a> {
                     sink.add(&[self.dofs.p(w.cell)], &[sc * dt * r]);
                 }
             }
-            if f.source.is_some() && dt > 0.0 {
-                self.refresh_source_loads(&mut loads, step.time);
-                for (&c, &(area, q)) in self.cells.iter().zip(&loads.source) {
+            if let (Some(src), true) = (&f.source, dt > 0.0) {
+                let source = loads.source.at(step.time, &self.cells, |c| {
+                    self.source_integral(src, c, step.time)
+                });
+                for (&c, &(area, q)) in self.cells.iter().zip(source) {
                     sink.add(&[self.dofs.p(c)], &[-sc * dt * area * q]);
                 }
             }
