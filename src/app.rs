@@ -5,7 +5,7 @@ use crate::dof::{DofMap, Fields};
 use crate::mesh::{self, Mesh};
 use crate::output::pvd::Pvd;
 use crate::output::summary::{ErrorRecord, MeshInfo, Summary};
-use crate::output::vtu::{write_vtu, CellsRef, FieldData, VtuPiece};
+use crate::output::vtu::{write_pvtu, write_vtu, CellsRef, FieldData, VtuPiece};
 use crate::partition::{self, Partition};
 use crate::petsc::{
     self, compose_near_null_space, IndexSet, Mat, NullSpace, Options, Snes, Stage, Vector,
@@ -454,9 +454,61 @@ fn quantities(
     q
 }
 
-/// Writes one output time: the VTU of the matrix and the updated PVD index (both atomically).
+/// The points used by `cells` (ascending mesh numbers) and the cells renumbered into them.
+fn compact_points<const K: usize>(
+    num_points: usize,
+    cells: impl Iterator<Item = [u32; K]> + Clone,
+) -> (Vec<u32>, Vec<[u32; K]>) {
+    let mut local = vec![u32::MAX; num_points];
+    for c in cells.clone() {
+        for v in c {
+            local[v as usize] = 0;
+        }
+    }
+    let mut used = Vec::new();
+    for (v, l) in local.iter_mut().enumerate() {
+        if *l == 0 {
+            *l = used.len() as u32;
+            used.push(v as u32);
+        }
+    }
+    let renumbered = cells.map(|c| c.map(|v| local[v as usize])).collect();
+    (used, renumbered)
+}
+
+/// Every rank learns whether a write succeeded on every rank: its own error, or the lowest failing
+/// rank (which prints its own message, since only rank 0 reports the run's error).
+fn agree(
+    world: &SimpleCommunicator,
+    what: &str,
+    res: Result<(), AppError>,
+) -> Result<(), AppError> {
+    let rank = world.rank();
+    let mine = if res.is_err() { rank } else { i32::MAX };
+    let mut first = i32::MAX;
+    world.all_reduce_into(&mine, &mut first, SystemOperation::min());
+    match res {
+        Err(e) => {
+            if rank != 0 {
+                eprintln!("error on rank {rank}: {e}");
+            }
+            Err(e)
+        }
+        Ok(()) if first == i32::MAX => Ok(()),
+        Ok(()) => Err(AppError::Run(format!(
+            "rank {first} could not write its part of {what} (its message is above)"
+        ))),
+    }
+}
+
+/// Writes one output time, every file atomically. On one rank the matrix goes into one VTU; on
+/// several, every rank writes the VTU of its own cells (`NAME_TTTT/NAME_TTTT_RANK.vtu`, with the
+/// mesh numbers of its points and cells as `node_id` and `cell_id`) and rank 0 the `.pvtu` that
+/// joins them. Rank 0 also writes the line samples, the fracture VTU and the updated PVD index.
+/// Collective: every rank returns the same success or failure.
 #[allow(clippy::too_many_arguments)]
 fn write_output(
+    world: &SimpleCommunicator,
     dir: &Path,
     case_name: &str,
     index: usize,
@@ -468,55 +520,83 @@ fn write_output(
     biot: f64,
     p0: f64,
     exact: Option<&Exact>,
-    fractures: (&[[u32; 2]], &[CellArray]),
+    fractures: (&[[u32; 2]], &dyn Fn() -> Vec<CellArray>),
     lines: Option<(&[case::SampleLine], &crate::mesh::CellLocator)>,
     pvd: &mut Pvd,
 ) -> Result<(), AppError> {
-    let nc = mesh.num_cells();
-    if let Some((lines, locator)) = lines {
-        for l in lines {
-            write_line_sample(dir, case_name, index, t, mesh, locator, fs, l)?;
-        }
-    }
-    let rank_of: Vec<f64> = part.cell_owner.iter().map(|&o| o as f64).collect();
+    let (rank, nranks) = (world.rank() as usize, world.size() as usize);
+    let pieces = nranks > 1;
+    // The cells and points of this rank's file: the whole mesh on one rank, its own cells (and the
+    // points they use) on several.
+    let cells: Vec<u32> = if pieces {
+        part.owned_cells(rank)
+    } else {
+        (0..mesh.num_cells() as u32).collect()
+    };
+    let (nodes, triangles) = if pieces {
+        compact_points(
+            mesh.num_nodes(),
+            cells.iter().map(|&c| mesh.triangles[c as usize]),
+        )
+    } else {
+        (
+            (0..mesh.num_nodes() as u32).collect(),
+            mesh.triangles.clone(),
+        )
+    };
+    let points: Vec<[f64; 2]> = nodes.iter().map(|&v| mesh.points[v as usize]).collect();
+    let rank_of: Vec<f64> = cells
+        .iter()
+        .map(|&c| part.cell_owner[c as usize] as f64)
+        .collect();
+    let mut u = Vec::new();
+    let mut p = Vec::new();
     let mut strain = Vec::new();
     let mut stress = Vec::new();
     let mut total = Vec::new();
     let mut exact_u = Vec::new();
     let mut err_u = Vec::new();
     let mut exact_p = Vec::new();
+    if !fs.p.is_empty() {
+        p = cells.iter().map(|&c| fs.p[c as usize]).collect();
+    }
     if let Some(d) = d {
-        for c in 0..nc as u32 {
+        u = nodes.iter().map(|&v| fs.u[v as usize]).collect();
+        for &c in &cells {
             let tr = mesh.triangles[c as usize];
-            let mut u = [0.0; 6];
+            let mut ue = [0.0; 6];
             for a in 0..3 {
-                u[2 * a] = fs.u[tr[a] as usize][0];
-                u[2 * a + 1] = fs.u[tr[a] as usize][1];
+                ue[2 * a] = fs.u[tr[a] as usize][0];
+                ue[2 * a + 1] = fs.u[tr[a] as usize][1];
             }
-            let e = mechanics::element_strain(&mesh.cell_coords(c), &u);
+            // Tensors as [xx, yy, zz, xy]: the strain with its tensor shear (half the engineering
+            // shear) and ε_zz = 0, the stresses with σ_zz of plane strain.
+            let e = mechanics::element_strain(&mesh.cell_coords(c), &ue);
             let s = mechanics::element_stress(d, e);
+            let szz = mechanics::out_of_plane_stress(d, e);
             let dp = if fs.p.is_empty() {
                 0.0
             } else {
                 biot * (fs.p[c as usize] - p0)
             };
-            strain.push(e);
-            stress.push(s);
-            total.push([s[0] - dp, s[1] - dp, s[2]]);
+            strain.push([e[0], e[1], 0.0, 0.5 * e[2]]);
+            stress.push([s[0], s[1], szz, s[2]]);
+            total.push([s[0] - dp, s[1] - dp, szz - dp, s[2]]);
         }
         if let Some(ex) = exact {
-            exact_u = mesh.points.iter().map(|&p| ex.displacement(p, t)).collect();
-            err_u =
-                fs.u.iter()
-                    .zip(&exact_u)
-                    .map(|(a, b)| [a[0] - b[0], a[1] - b[1]])
-                    .collect();
+            exact_u = points.iter().map(|&x| ex.displacement(x, t)).collect();
+            err_u = u
+                .iter()
+                .zip(&exact_u)
+                .map(|(a, b)| [a[0] - b[0], a[1] - b[1]])
+                .collect();
         }
     }
     if let Some(ex) = exact {
         if !fs.p.is_empty() {
-            exact_p = (0..nc as u32)
-                .map(|c| {
+            exact_p = cells
+                .iter()
+                .map(|&c| {
                     ex.pressure(crate::geometry::centroid(&mesh.cell_coords(c)), t)
                         .unwrap_or(0.0)
                         + p0
@@ -525,59 +605,99 @@ fn write_output(
         }
     }
     let mut point_data = Vec::new();
-    if !fs.u.is_empty() {
-        point_data.push(("displacement", FieldData::Vector2(&fs.u)));
+    if !u.is_empty() {
+        point_data.push(("displacement", FieldData::Vector2(&u)));
         if !exact_u.is_empty() {
             point_data.push(("displacement_exact", FieldData::Vector2(&exact_u)));
             point_data.push(("displacement_error", FieldData::Vector2(&err_u)));
         }
     }
     let mut cell_data = Vec::new();
-    if !fs.p.is_empty() {
-        cell_data.push(("pressure", FieldData::Scalar(&fs.p)));
+    if !p.is_empty() {
+        cell_data.push(("pressure", FieldData::Scalar(&p)));
         if !exact_p.is_empty() {
             cell_data.push(("pressure_exact", FieldData::Scalar(&exact_p)));
         }
     }
     if !strain.is_empty() {
-        cell_data.push(("strain", FieldData::SymTensor2(&strain)));
-        cell_data.push(("effective_stress", FieldData::SymTensor2(&stress)));
-        if !fs.p.is_empty() {
-            cell_data.push(("total_stress", FieldData::SymTensor2(&total)));
+        cell_data.push(("strain", FieldData::PlaneTensor(&strain)));
+        cell_data.push(("effective_stress", FieldData::PlaneTensor(&stress)));
+        if !p.is_empty() {
+            cell_data.push(("total_stress", FieldData::PlaneTensor(&total)));
         }
     }
     cell_data.push(("rank", FieldData::Scalar(&rank_of)));
+    if pieces {
+        point_data.push(("node_id", FieldData::Ids(&nodes)));
+        cell_data.push(("cell_id", FieldData::Ids(&cells)));
+    }
     let piece = VtuPiece {
-        points: &mesh.points,
-        cells: CellsRef::Triangles(&mesh.triangles),
+        points: &points,
+        cells: CellsRef::Triangles(&triangles),
         point_data,
         cell_data,
     };
-    let file = format!("{case_name}_{index:04}.vtu");
-    write_vtu(&dir.join(&file), &piece)
-        .map_err(|e| AppError::Run(format!("cannot write {}: {e}", dir.join(&file).display())))?;
-    pvd.add(t, &file, 0);
-    if !fractures.0.is_empty() && !fractures.1.is_empty() {
-        // Fracture cells as their own line mesh, in the same time series (part 1).
-        let piece = VtuPiece {
-            points: &mesh.points,
-            cells: CellsRef::Lines(fractures.0),
-            point_data: vec![],
-            cell_data: fractures
-                .1
-                .iter()
-                .map(|(name, v)| (*name, FieldData::Scalar(v)))
-                .collect(),
-        };
-        let ffile = format!("{case_name}_{index:04}_fractures.vtu");
-        write_vtu(&dir.join(&ffile), &piece).map_err(|e| {
-            AppError::Run(format!("cannot write {}: {e}", dir.join(&ffile).display()))
-        })?;
-        pvd.add(t, &ffile, 1);
-    }
-    pvd.write()
-        .map_err(|e| AppError::Run(format!("cannot write {}: {e}", pvd.path().display())))?;
-    Ok(())
+    let stem = format!("{case_name}_{index:04}");
+    let cannot = |path: &Path, e: std::io::Error| {
+        AppError::Run(format!("cannot write {}: {e}", path.display()))
+    };
+    let file = if pieces {
+        let sub = dir.join(&stem);
+        let path = sub.join(format!("{stem}_{rank}.vtu"));
+        let res = std::fs::create_dir_all(&sub)
+            .and_then(|_| write_vtu(&path, &piece))
+            .map_err(|e| cannot(&path, e));
+        agree(world, &format!("{stem}.pvtu"), res)?;
+        format!("{stem}.pvtu")
+    } else {
+        format!("{stem}.vtu")
+    };
+    // Rank 0: the matrix file (or the .pvtu of the pieces), the line samples, the fractures, the PVD.
+    let res = (|| {
+        if rank != 0 {
+            return Ok(());
+        }
+        let path = dir.join(&file);
+        if pieces {
+            let sources: Vec<String> = (0..nranks)
+                .map(|r| format!("{stem}/{stem}_{r}.vtu"))
+                .collect();
+            write_pvtu(&path, &piece, &sources).map_err(|e| cannot(&path, e))?;
+        } else {
+            write_vtu(&path, &piece).map_err(|e| cannot(&path, e))?;
+        }
+        pvd.add(t, &file, 0);
+        if let Some((lines, locator)) = lines {
+            for l in lines {
+                write_line_sample(dir, case_name, index, t, mesh, locator, fs, l)?;
+            }
+        }
+        if !fractures.0.is_empty() {
+            // Fracture cells as their own line mesh (only the points they use), in the same time
+            // series (part 1).
+            let data = fractures.1();
+            if !data.is_empty() {
+                let (used, segments) =
+                    compact_points(mesh.num_nodes(), fractures.0.iter().copied());
+                let pts: Vec<[f64; 2]> = used.iter().map(|&v| mesh.points[v as usize]).collect();
+                let piece = VtuPiece {
+                    points: &pts,
+                    cells: CellsRef::Lines(&segments),
+                    point_data: vec![],
+                    cell_data: data
+                        .iter()
+                        .map(|(name, v)| (*name, FieldData::Scalar(v)))
+                        .collect(),
+                };
+                let ffile = format!("{stem}_fractures.vtu");
+                let path = dir.join(&ffile);
+                write_vtu(&path, &piece).map_err(|e| cannot(&path, e))?;
+                pvd.add(t, &ffile, 1);
+            }
+        }
+        pvd.write().map_err(|e| cannot(pvd.path(), e))
+    })();
+    agree(world, &format!("the output at t = {t:e} s"), res)
 }
 
 /// A named cell array of the fracture VTU.
@@ -1704,29 +1824,27 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
      -> Result<(), AppError> {
         stage_output.push()?;
         let t0 = Instant::now();
-        if rank == 0 {
-            write_output(
-                &out_dir,
-                &case_name,
-                *index,
-                t,
-                mesh,
-                &part,
-                fs,
-                d_matrix.as_ref(),
-                biot,
-                p0,
-                exact.as_ref(),
-                (
-                    &fracture_lines,
-                    &fracture_cell_data(&system, fs, &fracture_apertures),
-                ),
-                line_locator
-                    .as_ref()
-                    .map(|loc| (&case.output.lines[..], loc)),
-                pvd,
-            )?;
-        }
+        write_output(
+            world,
+            &out_dir,
+            &case_name,
+            *index,
+            t,
+            mesh,
+            &part,
+            fs,
+            d_matrix.as_ref(),
+            biot,
+            p0,
+            exact.as_ref(),
+            (&fracture_lines, &|| {
+                fracture_cell_data(&system, fs, &fracture_apertures)
+            }),
+            line_locator
+                .as_ref()
+                .map(|loc| (&case.output.lines[..], loc)),
+            pvd,
+        )?;
         *index += 1;
         *elapsed += t0.elapsed().as_secs_f64();
         Stage::pop()?;
@@ -1951,4 +2069,22 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     drop(snes);
     drop(is_keep);
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compact_points_keeps_the_used_points_in_mesh_order() {
+        let cells = [[4u32, 2, 7], [7, 2, 5]];
+        let (used, local) = compact_points(9, cells.iter().copied());
+        assert_eq!(used, [2, 4, 5, 7]);
+        assert_eq!(local, [[1, 0, 3], [3, 0, 2]]);
+        for (c, l) in cells.iter().zip(&local) {
+            assert_eq!(*c, l.map(|i| used[i as usize]));
+        }
+        let (used, local) = compact_points::<2>(3, std::iter::empty());
+        assert!(used.is_empty() && local.is_empty());
+    }
 }

@@ -55,10 +55,19 @@ fn fracture_cells_are_written_in_the_same_time_series() {
     );
     let vtu = out.join("fracture-parallel-flow_0000_fractures.vtu");
     let pf = vtu_array(&vtu, "fracture_pressure");
-    let types = std::fs::read_to_string(&vtu).unwrap();
+    let bytes = std::fs::read(&vtu).unwrap();
+    let head = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
     let nf = num(&s, &["dofs", "pf"]) as usize;
     assert!(nf > 10 && pf.len() == nf);
-    assert!(types.contains(&format!("NumberOfCells=\"{nf}\"")));
+    assert!(head.contains(&format!("NumberOfCells=\"{nf}\"")), "{head}");
+    // Only the points of the fracture cells: every point is used, and each cell is a VTK line.
+    let conn = vtu_array_i64(&vtu, "connectivity");
+    let points = vtu_array(&vtu, "Points").len() / 3;
+    let mut used: Vec<i64> = conn.clone();
+    used.sort_unstable();
+    used.dedup();
+    assert_eq!(used, (0..points as i64).collect::<Vec<_>>());
+    assert_eq!(conn.len(), 2 * nf);
     // Pressure along a conductive fracture on the drop is linear: between the end values.
     assert!(pf.iter().all(|&p| (0.0..=1e6).contains(&p)));
 }

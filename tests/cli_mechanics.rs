@@ -82,7 +82,7 @@ fn one_and_two_ranks_agree() {
     }
     assert_eq!(num(&s2, &["ranks"]), 2.0);
     let u1 = vtu_array(&o1.join("elastic-mms_0000.vtu"), "displacement");
-    let u2 = vtu_array(&o2.join("elastic-mms_0000.vtu"), "displacement");
+    let u2 = vtu_array(&output_file(&o2, "elastic-mms_0000"), "displacement");
     assert_eq!(u1.len(), u2.len());
     let diff = u1
         .iter()
@@ -98,7 +98,7 @@ fn one_and_two_ranks_agree() {
         diff / norm
     );
     // The partition is real: rank 1 owns cells.
-    let ranks = vtu_array(&o2.join("elastic-mms_0000.vtu"), "rank");
+    let ranks = vtu_array(&output_file(&o2, "elastic-mms_0000"), "rank");
     assert!(ranks.contains(&1.0) && ranks.contains(&0.0));
     // Default AMG recipe on both.
     let a1 = run_ok(1, &case, &out_dir("ranks_amg_1"), &[]);

@@ -287,10 +287,23 @@ fn poroelastic_runs_agree_on_1_and_2_ranks() {
     let s1 = run_ok(1, &case, &o1, &[&set[..], DIRECT].concat());
     let s2 = run_ok(2, &case, &o2, &[&set[..], DIRECT].concat());
     assert_eq!(s1["dofs"], s2["dofs"]);
-    let last = "terzaghi_0003.vtu";
-    for field in ["pressure", "displacement"] {
-        let a = vtu_array(&o1.join(last), field);
-        let b = vtu_array(&o2.join(last), field);
+    let last = "terzaghi_0003";
+    assert!(o1.join(format!("{last}.vtu")).exists() && o2.join(format!("{last}.pvtu")).exists());
+    // On 2 ranks every rank writes the VTU of its own cells: together they hold every cell once.
+    let pieces = pvtu_pieces(&o2.join(format!("{last}.pvtu")));
+    assert_eq!(pieces.len(), 2);
+    let mut cells: Vec<i64> = pieces
+        .iter()
+        .flat_map(|p| vtu_array_i64(p, "cell_id"))
+        .collect();
+    cells.sort_unstable();
+    let n = vtu_array(&o1.join(format!("{last}.vtu")), "pressure").len();
+    assert_eq!(cells, (0..n as i64).collect::<Vec<_>>());
+    let pvd = std::fs::read_to_string(o2.join("terzaghi.pvd")).unwrap();
+    assert!(pvd.contains("file=\"terzaghi_0003.pvtu\""), "{pvd}");
+    for field in ["pressure", "displacement", "effective_stress", "Points"] {
+        let a = vtu_array(&output_file(&o1, last), field);
+        let b = vtu_array(&output_file(&o2, last), field);
         let d = a
             .iter()
             .zip(&b)

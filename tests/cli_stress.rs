@@ -23,12 +23,17 @@ fn stress_cases() -> Vec<PathBuf> {
     v
 }
 
-/// Names of the Float64 arrays of a VTU file.
+/// Names of the Float64 arrays of a VTU file (of the first piece of a PVTU file).
 fn float_arrays(path: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(path).unwrap();
-    text.split("<DataArray type=\"Float64\" Name=\"")
-        .skip(1)
-        .map(|s| s[..s.find('"').unwrap()].to_string())
+    let path = match path.extension().is_some_and(|e| e == "pvtu") {
+        true => pvtu_pieces(path).swap_remove(0),
+        false => path.to_path_buf(),
+    };
+    fracporo::output::read_vtu_arrays(&path)
+        .unwrap()
+        .into_iter()
+        .filter(|a| a.ty == "Float64")
+        .map(|a| a.name)
         .collect()
 }
 
@@ -101,7 +106,7 @@ fn check(
     let mut files = 0;
     for e in std::fs::read_dir(&out).unwrap() {
         let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "vtu") {
+        if p.extension().is_some_and(|x| x == "vtu" || x == "pvtu") {
             files += 1;
             for a in float_arrays(&p) {
                 let v = vtu_array(&p, &a);

@@ -1,10 +1,8 @@
 //! VTU / PVD / CSV / atomic-write tests: write small files and parse them back minimally.
 
-use base64::engine::general_purpose::STANDARD;
-use base64::Engine;
 use fracporo::output::csv::write_csv;
 use fracporo::output::{
-    write_atomic, write_atomic_with, write_vtu, CellsRef, FieldData, Pvd, VtuPiece,
+    read_vtu_arrays, write_atomic, write_atomic_with, write_vtu, CellsRef, FieldData, Pvd, VtuPiece,
 };
 use std::io::{self, Write};
 use std::path::Path;
@@ -16,26 +14,36 @@ fn attr(tag: &str, name: &str) -> Option<String> {
     Some(tag[i..j].to_string())
 }
 
-/// (attributes of the opening tag, decoded payload) of every DataArray, in file order.
-fn data_arrays(xml: &str) -> Vec<(String, Vec<u8>)> {
+/// The XML part of a VTU file (everything before the appended block) and the appended bytes
+/// (after the `_` marker, up to the closing tag).
+fn split_appended(bytes: &[u8]) -> (String, &[u8]) {
+    let open = b"<AppendedData encoding=\"raw\">\n   _";
+    let i = bytes
+        .windows(open.len())
+        .position(|w| w == open)
+        .expect("an appended raw block");
+    let close = b"\n  </AppendedData>\n</VTKFile>\n";
+    assert!(bytes.ends_with(close), "file ends with the closing tags");
+    let xml = String::from_utf8(bytes[..i].to_vec()).expect("XML header is UTF-8");
+    (xml, &bytes[i + open.len()..bytes.len() - close.len()])
+}
+
+/// (attributes of the opening tag, payload) of every DataArray, in file order. The arrays must
+/// tile the appended block exactly, each as a UInt64 byte count and its bytes.
+fn data_arrays(bytes: &[u8]) -> Vec<(String, Vec<u8>)> {
+    let (xml, data) = split_appended(bytes);
     let mut out = Vec::new();
-    let mut rest = xml;
-    while let Some(i) = rest.find("<DataArray") {
-        let r = &rest[i..];
-        let gt = r.find('>').unwrap();
-        let open = r[..gt].to_string();
-        let close = r.find("</DataArray>").unwrap();
-        let body = r[gt + 1..close].trim();
-        let bytes = STANDARD.decode(body).expect("base64 decodes");
-        let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-        assert_eq!(
-            bytes.len(),
-            8 + n,
-            "header byte count matches payload for {open}"
-        );
-        out.push((open, bytes[8..].to_vec()));
-        rest = &r[close + 12..];
+    let mut next = 0;
+    for t in xml.split("<DataArray").skip(1) {
+        let open = t[..t.find("/>").expect("self-closing DataArray")].to_string();
+        assert_eq!(attr(&open, "format").as_deref(), Some("appended"), "{open}");
+        let offset: usize = attr(&open, "offset").unwrap().parse().unwrap();
+        assert_eq!(offset, next, "arrays follow each other: {open}");
+        let n = u64::from_le_bytes(data[offset..offset + 8].try_into().unwrap()) as usize;
+        out.push((open, data[offset + 8..offset + 8 + n].to_vec()));
+        next = offset + 8 + n;
     }
+    assert_eq!(next, data.len(), "the arrays fill the appended block");
     out
 }
 
@@ -66,7 +74,7 @@ fn two_triangles_round_trip() {
     let p = [1.0, 2.0, 3.0, 4.5];
     let u = [[0.1, -0.1], [0.2, 0.0], [0.0, 0.3], [1e-300, 7.0]];
     let cid = [10.0, 20.0];
-    let stress = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]];
+    let stress = [[1.0, 2.0, 0.5, 3.0], [4.0, 5.0, 6.0, 7.0]];
     let piece = VtuPiece {
         points: &pts,
         cells: CellsRef::Triangles(&tris),
@@ -76,7 +84,7 @@ fn two_triangles_round_trip() {
         ],
         cell_data: vec![
             ("id", FieldData::Scalar(&cid)),
-            ("stress", FieldData::SymTensor2(&stress)),
+            ("stress", FieldData::PlaneTensor(&stress)),
         ],
     };
     write_vtu(&path, &piece).unwrap();
@@ -84,14 +92,13 @@ fn two_triangles_round_trip() {
     if let Ok(keep) = std::env::var("FRACPORO_KEEP_VTU") {
         std::fs::copy(&path, Path::new(&keep).join("output_two_triangles.vtu")).unwrap();
     }
-    let xml = std::fs::read_to_string(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let xml = split_appended(&bytes).0;
     assert!(xml.starts_with("<?xml"));
     assert!(xml.contains("header_type=\"UInt64\""));
     assert!(xml.contains("NumberOfPoints=\"4\""));
     assert!(xml.contains("NumberOfCells=\"2\""));
-    assert!(xml.trim_end().ends_with("</VTKFile>"));
     for tag in [
-        "VTKFile",
         "UnstructuredGrid",
         "Piece",
         "PointData",
@@ -105,7 +112,15 @@ fn two_triangles_round_trip() {
             "balanced <{tag}>"
         );
     }
-    let arrays = data_arrays(&xml);
+    assert!(
+        xml.contains("<CellData Scalars=\"id\" Tensors=\"stress\">"),
+        "{xml}"
+    );
+    assert!(
+        xml.contains("<PointData Scalars=\"pressure\" Vectors=\"u\">"),
+        "{xml}"
+    );
+    let arrays = data_arrays(&bytes);
     let get = |name: &str| {
         arrays
             .iter()
@@ -125,14 +140,33 @@ fn two_triangles_round_trip() {
         assert_eq!(uu[3 * i + 2], 0.0);
     }
     let (a, b) = get("stress");
-    assert_eq!(attr(a, "NumberOfComponents").unwrap(), "9");
-    assert_eq!(f64s(b)[..9], [1.0, 3.0, 0.0, 3.0, 2.0, 0.0, 0.0, 0.0, 0.0]);
+    // VTK's symmetric tensor order XX, YY, ZZ, XY, YZ, XZ.
+    assert_eq!(attr(a, "NumberOfComponents").unwrap(), "6");
+    assert_eq!(
+        f64s(b),
+        vec![1.0, 2.0, 0.5, 3.0, 0.0, 0.0, 4.0, 5.0, 6.0, 7.0, 0.0, 0.0]
+    );
     assert_eq!(f64s(&get("id").1), cid.to_vec());
     let xyz = f64s(&get("Points").1);
     assert_eq!(xyz, vec![0., 0., 0., 1., 0., 0., 1., 1., 0., 0., 1., 0.]);
     assert_eq!(i64s(&get("connectivity").1), vec![0, 1, 2, 0, 2, 3]);
     assert_eq!(i64s(&get("offsets").1), vec![3, 6]);
     assert_eq!(get("types").1, vec![5u8, 5]);
+    // The library's reader (used by the CLI tests) reads the same arrays.
+    let lib = read_vtu_arrays(&path).unwrap();
+    assert_eq!(lib.len(), arrays.len());
+    for (a, (open, b)) in lib.iter().zip(&arrays) {
+        assert_eq!(Some(&a.name), attr(open, "Name").as_ref());
+        assert_eq!(&a.bytes, b, "{}", a.name);
+    }
+    assert_eq!(lib[0].f64s(), p.to_vec());
+    // A truncated file is refused with the file named.
+    let cut = dir.path().join("cut.vtu");
+    std::fs::write(&cut, &bytes[..bytes.len() - 40]).unwrap();
+    let e = read_vtu_arrays(&cut).unwrap_err();
+    assert_eq!(e.kind(), io::ErrorKind::InvalidData);
+    assert!(e.to_string().contains("cut.vtu"), "{e}");
+    std::fs::remove_file(&cut).unwrap();
     assert!(no_temp_files(dir.path()));
 }
 
@@ -150,8 +184,7 @@ fn lines_are_vtk_line_cells() {
         cell_data: vec![("aperture", FieldData::Scalar(&aperture))],
     };
     write_vtu(&path, &piece).unwrap();
-    let xml = std::fs::read_to_string(&path).unwrap();
-    let arrays = data_arrays(&xml);
+    let arrays = data_arrays(&std::fs::read(&path).unwrap());
     let types = arrays
         .iter()
         .find(|(a, _)| attr(a, "Name").as_deref() == Some("types"))

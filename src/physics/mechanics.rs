@@ -118,6 +118,12 @@ pub fn element_stress(d: &Matrix3<f64>, strain: [f64; 3]) -> [f64; 3] {
     [s[0], s[1], s[2]]
 }
 
+/// Out-of-plane effective stress `σ_zz = λ (ε_xx + ε_yy)` (Pa) of plane strain (`ε_zz = 0`), with
+/// `λ = D[0][1]` of [`plane_strain_d`]; equal to `ν (σ_xx + σ_yy)`.
+pub fn out_of_plane_stress(d: &Matrix3<f64>, strain: [f64; 3]) -> f64 {
+    d[(0, 1)] * (strain[0] + strain[1])
+}
+
 /// Volumetric strain `ε_v = div u = ε_xx + ε_yy` (dimensionless), constant on a P1 triangle.
 /// (In plane strain `ε_zz = 0`, so this is the full trace.)
 pub fn volumetric_strain(x: &[[f64; 2]; 3], u: &[f64; 6]) -> f64 {
@@ -354,6 +360,22 @@ mod tests {
         // Pure shear γ = 2e-3: σ_xy = μ γ.
         let s = element_stress(&d, [0.0, 0.0, 2e-3]);
         assert!((s[2] - mu * 2e-3).abs() < 1e-3 && s[0] == 0.0);
+    }
+
+    #[test]
+    fn out_of_plane_stress_is_nu_times_the_in_plane_trace() {
+        // Plane strain, ε_zz = 0: σ_zz = λ (ε_xx + ε_yy) = ν (σ_xx + σ_yy), and no shear enters.
+        for (e, nu) in [(3.0e10, 0.25), (4.0e7, 0.3), (1.0e9, 0.499)] {
+            let d = plane_strain_d(e, nu);
+            let strain = [1.3e-3, -0.4e-3, 2.1e-3];
+            let s = element_stress(&d, strain);
+            let szz = out_of_plane_stress(&d, strain);
+            assert!(
+                (szz - nu * (s[0] + s[1])).abs() < 1e-12 * s[0].abs(),
+                "{szz}"
+            );
+            assert_eq!(out_of_plane_stress(&d, [0.0, 0.0, 1.0]), 0.0);
+        }
     }
 
     #[test]

@@ -74,26 +74,71 @@ pub fn num(v: &serde_json::Value, path: &[&str]) -> f64 {
         .unwrap_or_else(|| panic!("summary has no number at {path:?}: {v}"))
 }
 
-/// The raw bytes of a DataArray `name` of a VTU file (inline base64 with a UInt64 byte-count header).
-fn vtu_bytes(path: &Path, name: &str) -> Vec<u8> {
-    use base64::Engine;
-    let text = std::fs::read_to_string(path).expect("read vtu");
-    let key = format!("Name=\"{name}\"");
-    let start = text
-        .find(&key)
-        .unwrap_or_else(|| panic!("no array {name} in {}", path.display()));
-    let body_start = start + text[start..].find('>').unwrap() + 1;
-    let body_end = body_start + text[body_start..].find("</DataArray>").unwrap();
-    let bytes = base64::engine::general_purpose::STANDARD
-        .decode(text[body_start..body_end].trim())
-        .expect("base64");
-    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    bytes[8..8 + n].to_vec()
+/// The DataArray `name` of a VTU file.
+fn vtu_named(path: &Path, name: &str) -> fracporo::output::VtuArray {
+    fracporo::output::read_vtu_arrays(path)
+        .unwrap_or_else(|e| panic!("read {}: {e}", path.display()))
+        .into_iter()
+        .find(|a| a.name == name)
+        .unwrap_or_else(|| panic!("no array {name} in {}", path.display()))
 }
 
-/// Reads a Float64 DataArray named `name` from a VTU file.
+/// The `Source` files of a .pvtu, as paths.
+pub fn pvtu_pieces(path: &Path) -> Vec<PathBuf> {
+    let text = std::fs::read_to_string(path).expect("read pvtu");
+    let dir = path.parent().unwrap();
+    text.split("<Piece Source=\"")
+        .skip(1)
+        .map(|s| dir.join(&s[..s.find('"').unwrap()]))
+        .collect()
+}
+
+/// The bytes of array `name` in mesh order: from a .vtu directly; from a .pvtu by putting the
+/// values of every piece at the mesh numbers of its points (`node_id`) or cells (`cell_id`).
+fn output_bytes(path: &Path, name: &str) -> Vec<u8> {
+    if !path.extension().is_some_and(|e| e == "pvtu") {
+        return vtu_named(path, name).bytes;
+    }
+    let mut out: Vec<u8> = Vec::new();
+    let pieces = pvtu_pieces(path);
+    assert!(!pieces.is_empty(), "{}: no pieces", path.display());
+    for piece in pieces {
+        let a = vtu_named(&piece, name);
+        let ids = match a.section.as_str() {
+            "PointData" | "Points" => "node_id",
+            "CellData" => "cell_id",
+            s => panic!(
+                "{name} of {}: no mesh numbers for section {s}",
+                piece.display()
+            ),
+        };
+        let ids = vtu_named(&piece, ids).i64s();
+        let width = a.bytes.len() / ids.len();
+        for (k, &id) in ids.iter().enumerate() {
+            let at = id as usize * width;
+            if out.len() < at + width {
+                out.resize(at + width, 0);
+            }
+            out[at..at + width].copy_from_slice(&a.bytes[k * width..(k + 1) * width]);
+        }
+    }
+    out
+}
+
+/// The output file of `stem` in `dir`: `stem.vtu` (one rank) or `stem.pvtu` (several).
+pub fn output_file(dir: &Path, stem: &str) -> PathBuf {
+    let vtu = dir.join(format!("{stem}.vtu"));
+    if vtu.exists() {
+        vtu
+    } else {
+        dir.join(format!("{stem}.pvtu"))
+    }
+}
+
+/// Reads a Float64 DataArray named `name` from a VTU file (or, in mesh order, from the pieces of a
+/// PVTU file).
 pub fn vtu_array(path: &Path, name: &str) -> Vec<f64> {
-    vtu_bytes(path, name)
+    output_bytes(path, name)
         .chunks_exact(8)
         .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
         .collect()
@@ -101,10 +146,7 @@ pub fn vtu_array(path: &Path, name: &str) -> Vec<f64> {
 
 /// Reads an Int64 DataArray (e.g. "connectivity").
 pub fn vtu_array_i64(path: &Path, name: &str) -> Vec<i64> {
-    vtu_bytes(path, name)
-        .chunks_exact(8)
-        .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
-        .collect()
+    vtu_named(path, name).i64s()
 }
 
 /// Observed order of `err` against DOF count in 2D: err ~ N^(-rate/2), i.e. h^rate.
