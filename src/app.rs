@@ -476,8 +476,8 @@ fn compact_points<const K: usize>(
     (used, renumbered)
 }
 
-/// Every rank learns whether a write succeeded on every rank: its own error, or the lowest failing
-/// rank (which prints its own message, since only rank 0 reports the run's error).
+/// Every rank learns whether a write succeeded on every rank: its own error, or that of the lowest
+/// failing rank (sent to every rank, so that rank 0, which reports the run's error, can name it).
 fn agree(
     world: &SimpleCommunicator,
     what: &str,
@@ -487,18 +487,22 @@ fn agree(
     let mine = if res.is_err() { rank } else { i32::MAX };
     let mut first = i32::MAX;
     world.all_reduce_into(&mine, &mut first, SystemOperation::min());
-    match res {
-        Err(e) => {
-            if rank != 0 {
-                eprintln!("error on rank {rank}: {e}");
-            }
-            Err(e)
-        }
-        Ok(()) if first == i32::MAX => Ok(()),
-        Ok(()) => Err(AppError::Run(format!(
-            "rank {first} could not write its part of {what} (its message is above)"
-        ))),
+    if first == i32::MAX {
+        return res;
     }
+    let mut why = match &res {
+        Err(e) if rank == first => e.to_string().into_bytes(),
+        _ => Vec::new(),
+    };
+    let mut len = why.len() as u64;
+    let root = world.process_at_rank(first);
+    root.broadcast_into(&mut len);
+    why.resize(len as usize, 0);
+    root.broadcast_into(&mut why[..]);
+    res.and(Err(AppError::Run(format!(
+        "rank {first} could not write its part of {what}: {}",
+        String::from_utf8_lossy(&why)
+    ))))
 }
 
 /// Writes one output time, every file atomically. On one rank the matrix goes into one VTU; on

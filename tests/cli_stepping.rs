@@ -212,3 +212,35 @@ fn adaptive_keys_are_checked() {
         assert!(stderr.contains("diffusion-square.toml"), "{stderr}");
     }
 }
+
+/// An output file that cannot be written (here a directory stands where the file goes) stops the
+/// run with the file named, on 1 rank and on 2 ranks when only rank 1's piece fails (every rank
+/// learns of it: no rank is left waiting); the outputs written before stay listed in the PVD.
+#[test]
+fn an_output_that_cannot_be_written_stops_every_rank() {
+    let args = ["--set", "time.output_times=[]"];
+    for ranks in [1, 2] {
+        let out = out_dir(&format!("output_blocked_{ranks}"));
+        let blocked = match ranks {
+            1 => out.join("diffusion-square_0001.vtu"),
+            _ => out.join("diffusion-square_0001/diffusion-square_0001_1.vtu"),
+        };
+        std::fs::create_dir_all(&blocked).unwrap();
+        let o = run(ranks, &diffusion(), &out, &args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        println!("{ranks} rank(s):\n{stderr}");
+        assert_eq!(o.status.code(), Some(1), "{stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        let file = blocked.file_name().unwrap().to_string_lossy();
+        assert!(
+            stderr.contains(&format!("cannot write")) && stderr.contains(&*file),
+            "{stderr}"
+        );
+        if ranks == 2 {
+            let part = "error: rank 1 could not write its part of diffusion-square_0001.pvtu: cannot write";
+            assert!(stderr.contains(part), "{stderr}");
+        }
+        let times = pvd_times(&out, "diffusion-square.pvd");
+        assert_eq!(times.len(), 1, "{times:?}");
+    }
+}
