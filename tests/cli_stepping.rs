@@ -233,7 +233,7 @@ fn an_output_that_cannot_be_written_stops_every_rank() {
         assert!(!stderr.contains("panicked"), "{stderr}");
         let file = blocked.file_name().unwrap().to_string_lossy();
         assert!(
-            stderr.contains(&format!("cannot write")) && stderr.contains(&*file),
+            stderr.contains("cannot write") && stderr.contains(&*file),
             "{stderr}"
         );
         if ranks == 2 {
