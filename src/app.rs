@@ -1181,6 +1181,22 @@ fn default_recipe(mech: bool, flow: bool, fracture_sa: bool) -> &'static str {
     }
 }
 
+/// A barrier at which the ranks that arrive early sleep between polls instead of spinning in MPI
+/// (Open MPI busy-waits in a blocking call). On 2 ranks and 2 cores, rank 1 waiting for rank 0's
+/// METIS partition would otherwise keep the core that rank 0's METIS thread and scene need.
+fn barrier_sleeping(world: &SimpleCommunicator) {
+    let mut req = world.immediate_barrier();
+    loop {
+        match req.test() {
+            Ok(_) => return,
+            Err(r) => {
+                req = r;
+                std::thread::sleep(std::time::Duration::from_micros(200));
+            }
+        }
+    }
+}
+
 /// Runs one case. PETSc must be initialized on `world`.
 pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppError> {
     let t_total = Instant::now();
@@ -1232,6 +1248,9 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         (owner, scene, t0)
     });
     let mut owner = owner.map_err(AppError::Run)?;
+    if nranks > 1 {
+        barrier_sleeping(world);
+    }
     world.process_at_rank(0).broadcast_into(&mut owner[..]);
     let part = Partition::from_cell_owner(&mesh, nranks, owner);
     let t_partition = t0.elapsed().as_secs_f64();
