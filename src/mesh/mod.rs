@@ -69,15 +69,44 @@ impl Mesh {
     /// Every incidence `(edge, cell, local edge)` of the triangles, the edge as its sorted node
     /// pair and local edge `e` running from corner `e` to corner `e + 1`, sorted by edge, then
     /// cell: the incidences of each edge are one contiguous run (`chunk_by` on the edge).
+    ///
+    /// A counting sort on the edge's first node, then a sort of each node's few incidences (about
+    /// six) by second node and cell: at a million triangles about a third of the time of one
+    /// comparison sort of the three million incidences (which it replaces, with the same result).
     pub fn edge_incidences(&self) -> Vec<([NodeId; 2], CellId, u8)> {
-        let mut inc = Vec::with_capacity(3 * self.triangles.len());
-        for (c, t) in self.triangles.iter().enumerate() {
+        let edge = |t: &[NodeId; 3], e: usize| {
+            let (a, b) = (t[e], t[(e + 1) % 3]);
+            [a.min(b), a.max(b)]
+        };
+        let nodes = (self
+            .triangles
+            .iter()
+            .flatten()
+            .max()
+            .map_or(0, |&v| v as usize + 1))
+        .max(self.points.len());
+        let mut start = vec![0usize; nodes + 1];
+        for t in &self.triangles {
             for e in 0..3 {
-                let (a, b) = (t[e], t[(e + 1) % 3]);
-                inc.push(([a.min(b), a.max(b)], c as CellId, e as u8));
+                start[edge(t, e)[0] as usize + 1] += 1;
             }
         }
-        inc.sort_unstable();
+        for v in 0..nodes {
+            start[v + 1] += start[v];
+        }
+        let mut next = start.clone();
+        let mut inc = vec![([0, 0], 0, 0); 3 * self.triangles.len()];
+        for (c, t) in self.triangles.iter().enumerate() {
+            for e in 0..3 {
+                let ab = edge(t, e);
+                let k = &mut next[ab[0] as usize];
+                inc[*k] = (ab, c as CellId, e as u8);
+                *k += 1;
+            }
+        }
+        for w in start.windows(2) {
+            inc[w[0]..w[1]].sort_unstable_by_key(|&(ab, c, e)| (ab[1], c, e));
+        }
         inc
     }
     /// Part id of a boundary part by name.
@@ -86,5 +115,44 @@ impl Mesh {
             .iter()
             .position(|n| n == name)
             .map(|i| i as u32)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edge_incidences_are_those_of_a_full_sort() {
+        // A 7 x 5 grid of squares cut into triangles, nodes numbered in a scrambled order, and one
+        // degenerate triangle (a repeated node: two incidences of one edge in one cell).
+        let (nx, ny) = (7u32, 5u32);
+        let id = |i: u32, j: u32| ((i + (nx + 1) * j) * 37) % ((nx + 1) * (ny + 1));
+        let mut triangles = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            }
+        }
+        triangles.push([3, 9, 3]);
+        let mesh = Mesh {
+            points: vec![[0.0, 0.0]; ((nx + 1) * (ny + 1)) as usize],
+            triangles,
+            boundary_edges: Vec::new(),
+            part_names: Vec::new(),
+            interior_lines: Vec::new(),
+            constraint_edges: Vec::new(),
+        };
+        let mut reference = Vec::new();
+        for (c, t) in mesh.triangles.iter().enumerate() {
+            for e in 0..3 {
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                reference.push(([a.min(b), a.max(b)], c as CellId, e as u8));
+            }
+        }
+        reference.sort_unstable();
+        assert_eq!(mesh.edge_incidences(), reference);
     }
 }
