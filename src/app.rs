@@ -18,6 +18,7 @@ use crate::system::{preallocation, System};
 use mpi::collective::SystemOperation;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
+use std::borrow::Cow;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -476,6 +477,14 @@ fn compact_points<const K: usize>(
     (used, renumbered)
 }
 
+/// `values` at `ids`, or all of `values` (borrowed, no copy) without ids.
+fn subset<'a, T: Copy>(values: &'a [T], ids: Option<&[u32]>) -> Cow<'a, [T]> {
+    match ids {
+        Some(ids) => Cow::Owned(ids.iter().map(|&i| values[i as usize]).collect()),
+        None => Cow::Borrowed(values),
+    }
+}
+
 /// Every rank learns whether a write succeeded on every rank: its own error, or that of the lowest
 /// failing rank (sent to every rank, so that rank 0, which reports the run's error, can name it).
 fn agree(
@@ -537,24 +546,25 @@ fn write_output(
     } else {
         (0..mesh.num_cells() as u32).collect()
     };
-    let (nodes, triangles) = if pieces {
+    // On one rank the mesh's own points, triangles and fields are written as they are.
+    let compact = pieces.then(|| {
         compact_points(
             mesh.num_nodes(),
             cells.iter().map(|&c| mesh.triangles[c as usize]),
         )
-    } else {
-        (
-            (0..mesh.num_nodes() as u32).collect(),
-            mesh.triangles.clone(),
-        )
+    });
+    let (nodes, triangles) = match &compact {
+        Some((nodes, triangles)) => (Some(&nodes[..]), &triangles[..]),
+        None => (None, &mesh.triangles[..]),
     };
-    let points: Vec<[f64; 2]> = nodes.iter().map(|&v| mesh.points[v as usize]).collect();
+    let own_cells = pieces.then_some(&cells[..]);
+    let points = subset(&mesh.points, nodes);
     let rank_of: Vec<f64> = cells
         .iter()
         .map(|&c| part.cell_owner[c as usize] as f64)
         .collect();
-    let mut u = Vec::new();
-    let mut p = Vec::new();
+    let mut u = Cow::Borrowed(&[][..]);
+    let mut p = Cow::Borrowed(&[][..]);
     let mut strain = Vec::new();
     let mut stress = Vec::new();
     let mut total = Vec::new();
@@ -562,10 +572,10 @@ fn write_output(
     let mut err_u = Vec::new();
     let mut exact_p = Vec::new();
     if !fs.p.is_empty() {
-        p = cells.iter().map(|&c| fs.p[c as usize]).collect();
+        p = subset(&fs.p, own_cells);
     }
     if let Some(d) = d {
-        u = nodes.iter().map(|&v| fs.u[v as usize]).collect();
+        u = subset(&fs.u, nodes);
         for &c in &cells {
             let tr = mesh.triangles[c as usize];
             let mut ue = [0.0; 6];
@@ -631,13 +641,13 @@ fn write_output(
         }
     }
     cell_data.push(("rank", FieldData::Scalar(&rank_of)));
-    if pieces {
-        point_data.push(("node_id", FieldData::Ids(&nodes)));
+    if let Some(nodes) = nodes {
+        point_data.push(("node_id", FieldData::Ids(nodes)));
         cell_data.push(("cell_id", FieldData::Ids(&cells)));
     }
     let piece = VtuPiece {
         points: &points,
-        cells: CellsRef::Triangles(&triangles),
+        cells: CellsRef::Triangles(triangles),
         point_data,
         cell_data,
     };
@@ -683,7 +693,7 @@ fn write_output(
             if !data.is_empty() {
                 let (used, segments) =
                     compact_points(mesh.num_nodes(), fractures.0.iter().copied());
-                let pts: Vec<[f64; 2]> = used.iter().map(|&v| mesh.points[v as usize]).collect();
+                let pts = subset(&mesh.points, Some(&used));
                 let piece = VtuPiece {
                     points: &pts,
                     cells: CellsRef::Lines(&segments),
@@ -1838,7 +1848,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     // (rank 0 writes; the mesh does not change).
     let line_locator =
         (rank == 0 && !case.output.lines.is_empty()).then(|| crate::mesh::CellLocator::new(mesh));
-    // Writes one output time (rank 0) inside the Output stage and counts its time.
+    // Writes one output time (every rank: collective) inside the Output stage and counts its time.
     let emit = |t: f64,
                 fs: &Fieldset,
                 pvd: &mut Pvd,

@@ -185,6 +185,17 @@ struct Array<'a> {
 }
 
 impl Array<'_> {
+    /// The attributes every tag of the array has, in a .vtu (`DataArray`) or a .pvtu
+    /// (`PDataArray`).
+    fn attributes(&self) -> String {
+        format!(
+            "type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\"",
+            self.ty,
+            xml_escape(self.name),
+            self.ncomp
+        )
+    }
+
     fn nbytes(&self) -> usize {
         match &self.payload {
             Payload::Field(f) => f.len() * f.ncomp() * 8,
@@ -233,6 +244,16 @@ fn field_arrays<'a>(fields: &[(&'a str, FieldData<'a>)]) -> Vec<Array<'a>> {
             payload: Payload::Field(f),
         })
         .collect()
+}
+
+/// The `Points` array of `points` (three components, z = 0).
+fn points_array<'a>(points: &'a [[f64; 2]]) -> Array<'a> {
+    Array {
+        ty: "Float64",
+        name: "Points",
+        ncomp: 3,
+        payload: Payload::Field(FieldData::Vector2(points)),
+    }
 }
 
 /// Counts the bytes that pass through.
@@ -330,10 +351,8 @@ fn write_tags(w: &mut dyn Write, arrays: &[Array], offset: &mut usize) -> io::Re
     for a in arrays {
         writeln!(
             w,
-            "        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"appended\" offset=\"{offset}\"/>",
-            a.ty,
-            xml_escape(a.name),
-            a.ncomp
+            "        <DataArray {} format=\"appended\" offset=\"{offset}\"/>",
+            a.attributes()
         )?;
         *offset += 8 + a.nbytes();
     }
@@ -346,12 +365,7 @@ pub fn write_vtu_to(w: &mut dyn Write, piece: &VtuPiece) -> io::Result<()> {
     let nc = piece.cells.len();
     let point_data = field_arrays(&piece.point_data);
     let cell_data = field_arrays(&piece.cell_data);
-    let points = [Array {
-        ty: "Float64",
-        name: "Points",
-        ncomp: 3,
-        payload: Payload::Field(FieldData::Vector2(piece.points)),
-    }];
+    let points = [points_array(piece.points)];
     let cells = [
         Array {
             ty: "Int64",
@@ -419,15 +433,9 @@ pub fn write_vtu_to(w: &mut dyn Write, piece: &VtuPiece) -> io::Result<()> {
 /// Writes the .pvtu index of a grid split into pieces: `sources` are the pieces' files relative to
 /// the .pvtu, `template` one of them (every piece has the same arrays).
 pub fn write_pvtu(path: &Path, template: &VtuPiece, sources: &[String]) -> io::Result<()> {
-    let tags = |w: &mut dyn Write, fields: &[(&str, FieldData)]| -> io::Result<()> {
-        for a in field_arrays(fields) {
-            writeln!(
-                w,
-                "      <PDataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\"/>",
-                a.ty,
-                xml_escape(a.name),
-                a.ncomp
-            )?;
+    let tags = |w: &mut dyn Write, arrays: &[Array]| -> io::Result<()> {
+        for a in arrays {
+            writeln!(w, "      <PDataArray {}/>", a.attributes())?;
         }
         Ok(())
     };
@@ -443,11 +451,11 @@ pub fn write_pvtu(path: &Path, template: &VtuPiece, sources: &[String]) -> io::R
             ("PCellData", &template.cell_data),
         ] {
             writeln!(w, "    <{tag}{}>", active_attributes(fields))?;
-            tags(w, fields)?;
+            tags(w, &field_arrays(fields))?;
             writeln!(w, "    </{tag}>")?;
         }
         writeln!(w, "    <PPoints>")?;
-        tags(w, &[("Points", FieldData::Vector2(&[]))])?;
+        tags(w, &[points_array(&[])])?;
         writeln!(w, "    </PPoints>")?;
         for s in sources {
             writeln!(w, "    <Piece Source=\"{}\"/>", xml_escape(s))?;
