@@ -680,6 +680,7 @@ fn write_output(
         } else {
             write_vtu(&path, &piece).map_err(|e| cannot(&path, e))?;
         }
+        remove_stale_matrix_files(dir, &stem, pieces.then_some(nranks));
         pvd.add(t, &file, 0);
         if let Some((lines, locator)) = lines {
             for l in lines {
@@ -712,6 +713,34 @@ fn write_output(
         pvd.write().map_err(|e| cannot(pvd.path(), e))
     })();
     agree(world, &format!("the output at t = {t:e} s"), res)
+}
+
+/// Removes what an earlier run into the same directory left of output `stem` in the other layout
+/// (best effort: a file that cannot be removed is left): after pieces of `Some(n)` ranks, a
+/// single `stem.vtu` and the pieces of ranks n and above; after a single file (`None`), the
+/// `.pvtu`, every piece and their directory. So no file named like this output shows an older
+/// result.
+fn remove_stale_matrix_files(dir: &Path, stem: &str, pieces: Option<usize>) {
+    let sub = dir.join(stem);
+    let piece = |r: usize| sub.join(format!("{stem}_{r}.vtu"));
+    let first_stale = match pieces {
+        Some(n) => {
+            let _ = std::fs::remove_file(dir.join(format!("{stem}.vtu")));
+            n
+        }
+        None => {
+            let _ = std::fs::remove_file(dir.join(format!("{stem}.pvtu")));
+            0
+        }
+    };
+    let mut r = first_stale;
+    while piece(r).exists() {
+        let _ = std::fs::remove_file(piece(r));
+        r += 1;
+    }
+    if pieces.is_none() {
+        let _ = std::fs::remove_dir(&sub);
+    }
 }
 
 /// A named cell array of the fracture VTU.

@@ -244,3 +244,34 @@ fn an_output_that_cannot_be_written_stops_every_rank() {
         assert_eq!(times.len(), 1, "{times:?}");
     }
 }
+
+/// A run into a directory an earlier run with another number of ranks wrote to leaves nothing of
+/// the other layout under its output names: after 2 ranks, 1 rank removes the `.pvtu` and the
+/// pieces' directory; after that, 2 ranks remove the single `.vtu` and a piece of a third rank.
+#[test]
+fn a_run_into_a_used_directory_leaves_no_stale_output() {
+    let args = ["--set", "time.output_times=[]"];
+    let out = out_dir("output_reused");
+    let stem = "diffusion-square_0001";
+    let dir = out.join(stem);
+    let o = run(2, &diffusion(), &out, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join(format!("{stem}.pvtu")).is_file());
+    assert!(dir.join(format!("{stem}_1.vtu")).is_file());
+    let o = run(1, &diffusion(), &out, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join(format!("{stem}.vtu")).is_file());
+    assert!(!out.join(format!("{stem}.pvtu")).exists());
+    assert!(!dir.exists(), "the pieces' directory is left");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(format!("{stem}_2.vtu")), "stale").unwrap();
+    let o = run(2, &diffusion(), &out, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join(format!("{stem}.vtu")).exists());
+    assert!(!dir.join(format!("{stem}_2.vtu")).exists());
+    for r in 0..2 {
+        assert!(dir.join(format!("{stem}_{r}.vtu")).is_file());
+    }
+    // Every file the PVD lists exists and reads.
+    assert!(!pvd_times(&out, "diffusion-square.pvd").is_empty());
+}
