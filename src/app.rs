@@ -657,7 +657,7 @@ fn write_output(
     };
     let file = if pieces {
         let sub = dir.join(&stem);
-        let path = sub.join(format!("{stem}_{rank}.vtu"));
+        let path = sub.join(piece_file(&stem, rank));
         let res = std::fs::create_dir_all(&sub)
             .and_then(|_| write_vtu(&path, &piece))
             .map_err(|e| cannot(&path, e));
@@ -674,7 +674,7 @@ fn write_output(
         let path = dir.join(&file);
         if pieces {
             let sources: Vec<String> = (0..nranks)
-                .map(|r| format!("{stem}/{stem}_{r}.vtu"))
+                .map(|r| format!("{stem}/{}", piece_file(&stem, r)))
                 .collect();
             write_pvtu(&path, &piece, &sources).map_err(|e| cannot(&path, e))?;
         } else {
@@ -715,28 +715,30 @@ fn write_output(
     agree(world, &format!("the output at t = {t:e} s"), res)
 }
 
+/// The file name of rank `r`'s piece of output `stem` (in the directory `stem`).
+fn piece_file(stem: &str, r: usize) -> String {
+    format!("{stem}_{r}.vtu")
+}
+
 /// Removes what an earlier run into the same directory left of output `stem` in the other layout
 /// (best effort: a file that cannot be removed is left): after pieces of `Some(n)` ranks, a
 /// single `stem.vtu` and the pieces of ranks n and above; after a single file (`None`), the
 /// `.pvtu`, every piece and their directory. So no file named like this output shows an older
 /// result.
 fn remove_stale_matrix_files(dir: &Path, stem: &str, pieces: Option<usize>) {
-    let sub = dir.join(stem);
-    let piece = |r: usize| sub.join(format!("{stem}_{r}.vtu"));
-    let first_stale = match pieces {
-        Some(n) => {
-            let _ = std::fs::remove_file(dir.join(format!("{stem}.vtu")));
-            n
-        }
-        None => {
-            let _ = std::fs::remove_file(dir.join(format!("{stem}.pvtu")));
-            0
-        }
+    // The other layout's index file, and the first piece this output does not write.
+    let (other, first_stale) = match pieces {
+        Some(n) => ("vtu", n),
+        None => ("pvtu", 0),
     };
-    let mut r = first_stale;
-    while piece(r).exists() {
-        let _ = std::fs::remove_file(piece(r));
-        r += 1;
+    let _ = std::fs::remove_file(dir.join(format!("{stem}.{other}")));
+    let sub = dir.join(stem);
+    for r in first_stale.. {
+        let piece = sub.join(piece_file(stem, r));
+        if !piece.exists() {
+            break;
+        }
+        let _ = std::fs::remove_file(&piece);
     }
     if pieces.is_none() {
         let _ = std::fs::remove_dir(&sub);
