@@ -1464,19 +1464,27 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
                 .collect(),
             None => Vec::new(),
         };
-    let mut extra_pairs = fracture_pairs.clone();
-    if let Some(fm) = &system.fmech {
-        extra_pairs.extend(fracture_face_pairs(&system, fm, &dofs));
-    }
-    let (d_nnz, o_nnz) = preallocation(
-        mesh,
-        &dofs,
-        system.flow.as_ref().map(|f| &f.tpfa),
-        rank,
-        bs,
-        &extra_pairs,
-    );
-    let mut jac = Mat::new_square(world, "", nlocal, bs, &d_nnz, &o_nnz)?;
+    // The first direct assembly creates the matrices on a pattern of its own
+    // (`solver::direct`): they need no preallocation from the mesh graph then.
+    let direct = solver::first_assembly_makes_pattern(!nonlinear && !flow_on)
+        .map_err(|e| AppError::Run(e.to_string()))?;
+    let mut jac = Mat::new_square(world, "", nlocal, bs, |kind| {
+        if direct && solver::coo::coo_supported(kind) {
+            return (vec![0; nlocal / bs], vec![0; nlocal / bs]);
+        }
+        let mut extra_pairs = fracture_pairs.clone();
+        if let Some(fm) = &system.fmech {
+            extra_pairs.extend(fracture_face_pairs(&system, fm, &dofs));
+        }
+        preallocation(
+            mesh,
+            &dofs,
+            system.flow.as_ref().map(|f| &f.tpfa),
+            rank,
+            bs,
+            &extra_pairs,
+        )
+    })?;
     let mut x = Vector::mpi(world, nlocal)?;
     if bs == 2 {
         x.set_block_size(2)?;
@@ -1580,13 +1588,14 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         let d = d_matrix.expect("mechanics");
         let k_dr = 0.5 * (d[(0, 0)] + d[(0, 1)]);
         let coef = fixed_stress_scale()? * biot * biot / k_dr;
-        let (dn, on) = pressure_preallocation(
-            &system.flow.as_ref().expect("flow").tpfa,
-            &dofs,
-            rank,
-            &fracture_pairs,
-        );
-        let sp = Mat::new_square(world, "fs_", dn.len(), 1, &dn, &on)?;
+        let n = dofs.p_range(rank).1 + dofs.pf_range(rank).1;
+        let sp = Mat::new_square(world, "fs_", n, 1, |kind| {
+            if direct && solver::coo::coo_supported(kind) {
+                return (vec![0; n], vec![0; n]);
+            }
+            let tpfa = &system.flow.as_ref().expect("flow").tpfa;
+            pressure_preallocation(tpfa, &dofs, rank, &fracture_pairs)
+        })?;
         schur_pre = Some(sp.share()?);
         callbacks.schur_pre = Some((sp, coef));
     }

@@ -60,19 +60,17 @@ impl Mat {
 
     /// A square distributed matrix with `local_rows` rows (and columns) on this rank. The type comes
     /// from the options database (`-<prefix>mat_type`, default `aij`), so the command line can change it.
-    /// `d_nnz[r]` / `o_nnz[r]` count the non-zero (block) columns of local (block) row r inside / outside
-    /// the diagonal block, exactly, from the mesh graph.
+    /// `nnz(type name)` gives `d_nnz[r]` / `o_nnz[r]`, the non-zero (block) columns of local (block)
+    /// row r inside / outside the diagonal block (exactly, from the mesh graph; or zeros for a
+    /// matrix whose storage [`Mat::replace_storage`] will replace before any value is set).
     pub fn new_square<C: AsRaw<Raw = mpi::ffi::MPI_Comm>>(
         comm: &C,
         prefix: &str,
         local_rows: usize,
         block_size: usize,
-        d_nnz: &[Int],
-        o_nnz: &[Int],
+        nnz: impl FnOnce(&str) -> (Vec<Int>, Vec<Int>),
     ) -> Result<Mat> {
         assert_eq!(local_rows % block_size, 0);
-        assert_eq!(d_nnz.len(), local_rows / block_size);
-        assert_eq!(o_nnz.len(), local_rows / block_size);
         let p = CString::new(prefix).unwrap_or_default();
         let mut m = Mat::created(comm, local_rows, local_rows)?;
         // SAFETY: valid Mat and option strings.
@@ -86,7 +84,10 @@ impl Mat {
             call!(MatSetFromOptions(m.raw))?;
             call!(MatSetBlockSize(m.raw, block_size as Int))?;
         }
-        m.preallocate(block_size, d_nnz, o_nnz)?;
+        let (d_nnz, o_nnz) = nnz(&m.type_name()?);
+        assert_eq!(d_nnz.len(), local_rows / block_size);
+        assert_eq!(o_nnz.len(), local_rows / block_size);
+        m.preallocate(block_size, &d_nnz, &o_nnz)?;
         Ok(m)
     }
 
@@ -511,6 +512,219 @@ impl Mat {
             None => &mut empty[..],
         };
         Ok(f(dv.slice(nd), off))
+    }
+}
+
+/// One rank's rows of an AIJ matrix, split the way PETSc stores them in parallel: the diagonal
+/// block (columns of the rank's own range, numbered from its first) and the off-diagonal block
+/// (the other columns, global); columns sorted within a row, no repeats. Row pointers start at 0.
+#[derive(Debug, Default, Clone, PartialEq, Eq)]
+pub struct SplitCsr {
+    pub diag_ptr: Vec<Int>,
+    pub diag_cols: Vec<Int>,
+    pub off_ptr: Vec<Int>,
+    pub off_cols: Vec<Int>,
+}
+
+impl SplitCsr {
+    pub fn rows(&self) -> usize {
+        self.diag_ptr.len().saturating_sub(1)
+    }
+
+    /// Entries of the diagonal and off-diagonal block.
+    pub fn lens(&self) -> (usize, usize) {
+        (self.diag_cols.len(), self.off_cols.len())
+    }
+}
+
+/// Arrays a sequential AIJ block works on in place (created on them, not copied): they live in a
+/// PETSc container composed on the block, so they go when the block goes.
+struct BlockArrays {
+    ptr: Vec<Int>,
+    cols: Vec<Int>,
+    vals: Vec<f64>,
+}
+
+impl BlockArrays {
+    fn new(ptr: Vec<Int>, cols: Vec<Int>) -> Box<BlockArrays> {
+        let vals = vec![0.0; cols.len()];
+        Box::new(BlockArrays { ptr, cols, vals })
+    }
+}
+
+unsafe extern "C" fn free_block_arrays(ctx: *mut std::ffi::c_void) -> sys::PetscErrorCode {
+    if !ctx.is_null() {
+        // SAFETY: `ctx` is the Box leaked by `keep_with`, handed back once, when PETSc destroys
+        // the container (after the block that used the arrays).
+        drop(unsafe { Box::from_raw(ctx as *mut BlockArrays) });
+    }
+    0
+}
+
+/// Makes `block` the owner of `arrays` (a container composed on it).
+fn keep_with(block: sys::Mat, arrays: Box<BlockArrays>) -> Result<()> {
+    let mut comm = std::mem::MaybeUninit::<mpi::ffi::MPI_Comm>::uninit();
+    let mut c: sys::PetscContainer = std::ptr::null_mut();
+    let ptr = Box::into_raw(arrays);
+    let key = CString::new("fp_block_arrays").unwrap_or_default();
+    // SAFETY: valid Mat; the container takes the Box (freed by `free_block_arrays`, also when a
+    // call below fails after the destroy callback is set); composing takes a reference, so
+    // dropping ours leaves the block the only owner.
+    unsafe {
+        let made = call!(PetscObjectGetComm(
+            block as sys::PetscObject,
+            comm.as_mut_ptr()
+        ))
+        .and_then(|_| call!(PetscContainerCreate(comm.assume_init(), &mut c)));
+        if let Err(e) = made {
+            drop(Box::from_raw(ptr));
+            return Err(e);
+        }
+        call!(PetscContainerSetPointer(c, ptr as *mut std::ffi::c_void))?;
+        call!(PetscContainerSetUserDestroy(c, Some(free_block_arrays)))?;
+        let composed = call!(PetscObjectCompose(
+            block as sys::PetscObject,
+            key.as_ptr(),
+            c as sys::PetscObject
+        ));
+        call!(PetscContainerDestroy(&mut c))?;
+        composed
+    }
+}
+
+impl Mat {
+    /// Gives this `seqaij` / `mpiaij` matrix the pattern `csr` (this rank's rows), all values zero,
+    /// assembled, in place of what it stored: PETSc works on the arrays of `csr` (no copy, no
+    /// row-by-row insertion), which the matrix owns from now on. The object stays the same (what
+    /// SNES, KSP or another handle refer to), and so do its options prefix, block sizes and near
+    /// null space; new non-zeros are an error. Collective.
+    pub fn replace_storage(&mut self, csr: SplitCsr) -> Result<()> {
+        let kind = self.type_name()?;
+        let (mut r0, mut r1, mut c0, mut c1, mut cn) = (0, 0, 0, 0, 0);
+        let (mut rbs, mut cbs) = (1, 1);
+        let mut comm = std::mem::MaybeUninit::<mpi::ffi::MPI_Comm>::uninit();
+        let mut prefix: *const std::os::raw::c_char = std::ptr::null();
+        let mut ns: sys::MatNullSpace = std::ptr::null_mut();
+        // SAFETY: valid Mat, out-pointers; the prefix and null space stay the old matrix's until
+        // it is replaced below (the new one takes its own copy and reference first).
+        unsafe {
+            call!(MatGetOwnershipRange(self.raw, &mut r0, &mut r1))?;
+            call!(MatGetOwnershipRangeColumn(self.raw, &mut c0, &mut c1))?;
+            call!(MatGetSize(self.raw, std::ptr::null_mut(), &mut cn))?;
+            call!(MatGetBlockSizes(self.raw, &mut rbs, &mut cbs))?;
+            call!(PetscObjectGetComm(
+                self.raw as sys::PetscObject,
+                comm.as_mut_ptr()
+            ))?;
+            call!(MatGetOptionsPrefix(self.raw, &mut prefix))?;
+            call!(MatGetNearNullSpace(self.raw, &mut ns))?;
+        }
+        let rows = (r1 - r0) as usize;
+        let bad = |what: &str| Err(super::PetscError::new(&format!("replace_storage: {what}")));
+        if csr.rows() != rows || csr.off_ptr.len() != rows + 1 {
+            return bad("the pattern has another number of rows than the rank owns");
+        }
+        let fits = |ptr: &[Int], cols: &[Int], lo: Int, hi: Int| {
+            ptr.first() == Some(&0)
+                && ptr.last().map(|&e| e as usize) == Some(cols.len())
+                && ptr.windows(2).all(|w| {
+                    w[0] <= w[1]
+                        && cols[w[0] as usize..w[1] as usize]
+                            .windows(2)
+                            .all(|c| c[0] < c[1])
+                })
+                && cols.iter().all(|&c| c >= lo && c < hi)
+        };
+        if !fits(&csr.diag_ptr, &csr.diag_cols, 0, c1 - c0)
+            || !fits(&csr.off_ptr, &csr.off_cols, 0, cn)
+            || csr.off_cols.iter().any(|&c| c >= c0 && c < c1)
+        {
+            return bad("row pointers, columns or their order do not fit the matrix");
+        }
+        let split = match kind.as_str() {
+            "seqaij" if csr.off_cols.is_empty() => false,
+            "mpiaij" => true,
+            t => {
+                return bad(&format!(
+                    "a `{t}` matrix (seqaij without other ranks' columns, or mpiaij)"
+                ))
+            }
+        };
+        let mut d = BlockArrays::new(csr.diag_ptr, csr.diag_cols);
+        let mut o = BlockArrays::new(csr.off_ptr, csr.off_cols);
+        let mut new: sys::Mat = std::ptr::null_mut();
+        // SAFETY: `comm` was filled by PetscObjectGetComm above. The arrays are checked above and
+        // live on the heap (moving a Box does not move them) until the blocks that use them are
+        // destroyed (`keep_with`); on an error before that, `fresh` (declared after them) is
+        // destroyed first, and destroying a block never reads arrays it does not own.
+        unsafe {
+            let comm = comm.assume_init();
+            // No `-mat_view` of the matrix as it is created (empty, without the block sizes and
+            // near null space set below): the viewer options are off for this call only.
+            call!(PetscOptionsPushGetViewerOff(to_bool(true)))?;
+            let made = if split {
+                call!(MatCreateMPIAIJWithSplitArrays(
+                    comm,
+                    rows as Int,
+                    c1 - c0,
+                    sys::PETSC_DETERMINE as Int,
+                    sys::PETSC_DETERMINE as Int,
+                    d.ptr.as_mut_ptr(),
+                    d.cols.as_mut_ptr(),
+                    d.vals.as_mut_ptr(),
+                    o.ptr.as_mut_ptr(),
+                    o.cols.as_mut_ptr(),
+                    o.vals.as_mut_ptr(),
+                    &mut new
+                ))
+            } else {
+                call!(MatCreateSeqAIJWithArrays(
+                    comm,
+                    rows as Int,
+                    c1 - c0,
+                    d.ptr.as_mut_ptr(),
+                    d.cols.as_mut_ptr(),
+                    d.vals.as_mut_ptr(),
+                    &mut new
+                ))
+            };
+            let fresh = Mat {
+                raw: new,
+                owned: true,
+            };
+            call!(PetscOptionsPopGetViewerOff())?;
+            made?;
+            if split {
+                let (mut a, mut b, mut g) =
+                    (std::ptr::null_mut(), std::ptr::null_mut(), std::ptr::null());
+                call!(MatMPIAIJGetSeqAIJ(fresh.raw, &mut a, &mut b, &mut g))?;
+                keep_with(a, d)?;
+                keep_with(b, o)?;
+            } else {
+                keep_with(fresh.raw, d)?;
+                drop(o);
+            }
+            call!(MatSetBlockSizes(fresh.raw, rbs, cbs))?;
+            if !prefix.is_null() {
+                call!(MatSetOptionsPrefix(fresh.raw, prefix))?;
+            }
+            if !ns.is_null() {
+                call!(MatSetNearNullSpace(fresh.raw, ns))?;
+            }
+            call!(MatSetOption(
+                fresh.raw,
+                sys::MAT_NEW_NONZERO_ALLOCATION_ERR,
+                to_bool(true)
+            ))?;
+            call!(MatSetOption(
+                fresh.raw,
+                sys::MAT_NO_OFF_PROC_ENTRIES,
+                to_bool(false)
+            ))?;
+            let mut taken = fresh.raw;
+            std::mem::forget(fresh);
+            call!(MatHeaderReplace(self.raw, &mut taken))
+        }
     }
 }
 

@@ -1,16 +1,18 @@
 //! Jacobian assembly straight into PETSc's storage (the default for `seqaij` / `mpiaij`).
 //!
-//! After the first assembly (`MatSetValues`, which gives the matrix its final pattern: the
-//! preallocation is exact and new non-zeros are an error), the Jacobian's stored pattern on this
-//! rank is read back ([`Mat::local_pattern`]) and one evaluation finds, for every entry the
-//! [`MatSink`] sees in an owned row, its position in the value arrays of the diagonal and
-//! off-diagonal blocks (a binary search in the stored row). Every later assembly zeroes those
-//! arrays and adds each value at its recorded position, in sink order: the sums, in the same
-//! order, of `MatSetValues` with `ADD_VALUES` into a zeroed matrix. Entries of rows owned by
-//! another rank (the elements at the partition boundary) still go through `MatSetValues` and
-//! PETSc's stash, in the same order as on the `MatSetValues` path, so the matrices are bitwise those
-//! of that path on any number of ranks. No per-entry column search after the first search, no
-//! stash for the owned rows, no re-preallocation.
+//! The first assembly makes the pattern of this rank's rows from the [`MatSink`] calls themselves
+//! and the position of every entry of an owned row in the value arrays of the diagonal and
+//! off-diagonal blocks ([`super::csr`]), and creates the matrix on that pattern
+//! ([`Mat::replace_storage`]: exact, no preallocation, new non-zeros an error). Every assembly
+//! (that one too) zeroes those arrays and adds each value at its recorded position, in sink
+//! order: the sums, in the same order, of `MatSetValues` with `ADD_VALUES` into a zeroed matrix.
+//! Entries of rows owned by another rank (the elements at the partition boundary) still go
+//! through `MatSetValues` and PETSc's stash, in the same order as on the `MatSetValues` path, so
+//! the matrices are those of that path on any number of ranks, bitwise but for the sign of zeros.
+//! No per-entry column search, no stash for the owned rows, no re-preallocation. With
+//! `-fp_assembly_first_setvalues` the first assembly goes through `MatSetValues` instead and the
+//! second searches the positions in the stored pattern ([`Mat::local_pattern`], a binary search
+//! in the stored row).
 //!
 //! The fixed-stress matrix of the "p" split is the Jacobian's pressure-pressure block plus an
 //! extra diagonal: its values are copied from the Jacobian's owned positions (a list of position
@@ -23,6 +25,7 @@
 //! assembly, which preallocates anew.
 
 use super::coo::{for_each_row, hash_call, FNV_OFFSET};
+use super::csr;
 use super::JacobianInput;
 use crate::dof::DofMap;
 use crate::petsc::{self, LocalPattern, Mat, PetscError};
@@ -58,17 +61,38 @@ fn read_at(diag: &[f64], off: &[f64], p: usize) -> f64 {
 /// order: they go to PETSc's stash exactly as `MatSetValues` of the sink calls would put them
 /// there (its sender-side sort and sum of repeated entries then sees the same list).
 #[derive(Default)]
-struct Remote {
+pub(super) struct Remote {
     rows: Vec<(i32, usize, usize)>,
     cols: Vec<i32>,
     vals: Vec<f64>,
 }
 
 impl Remote {
-    fn clear(&mut self) {
+    pub(super) fn clear(&mut self) {
         self.rows.clear();
         self.cols.clear();
         self.vals.clear();
+    }
+
+    /// Keeps row `r` of a sink call: its columns (negative ones too) and values.
+    #[inline]
+    pub(super) fn push(&mut self, r: i32, cols: &[i32], vals: &[f64]) {
+        self.rows.push((r, self.cols.len(), cols.len()));
+        self.cols.extend_from_slice(cols);
+        self.vals.extend_from_slice(vals);
+    }
+
+    /// Every kept row with its non-negative columns.
+    pub(super) fn for_each_row(&self, mut f: impl FnMut(i32, &mut dyn Iterator<Item = i32>)) {
+        for &(r, start, n) in &self.rows {
+            f(
+                r,
+                &mut self.cols[start..start + n]
+                    .iter()
+                    .copied()
+                    .filter(|&c| c >= 0),
+            );
+        }
     }
 }
 
@@ -127,10 +151,7 @@ impl MatSink for DirectSink<'_> {
         let (lo, hi) = (self.lo, self.hi);
         for_each_row(rows, cols, vals, |r, row| {
             if r < lo || r >= hi {
-                let rm = &mut *self.remote;
-                rm.rows.push((r, rm.cols.len(), cols.len()));
-                rm.cols.extend_from_slice(cols);
-                rm.vals.extend_from_slice(row);
+                self.remote.push(r, cols, row);
                 return;
             }
             let lr = (r - lo) as usize;
@@ -192,6 +213,10 @@ pub struct DirectAssembly {
     fs: Option<FsMap>,
     remote: Remote,
     event_search: petsc::Event,
+    event_pattern: petsc::Event,
+    /// The first assembly through `MatSetValues` into the preallocated matrix, the positions
+    /// searched at the second ([`super::first_assembly_makes_pattern`] says when).
+    pub first_by_set_values: bool,
     /// Search the positions at every assembly (`-fp_assembly_direct_search`: tests that path).
     search_always: bool,
 }
@@ -242,20 +267,71 @@ fn fs_map(jp: &LocalPattern, sp: &Mat, diag_rows: &[i32], dofs: &DofMap) -> pets
 }
 
 impl DirectAssembly {
-    pub fn new(search_always: bool) -> petsc::Result<DirectAssembly> {
+    pub fn new(search_always: bool, first_by_set_values: bool) -> petsc::Result<DirectAssembly> {
         Ok(DirectAssembly {
             slots: None,
             fs: None,
             remote: Remote::default(),
             event_search: petsc::Event::register("FpSlotSearch")?,
+            event_pattern: petsc::Event::register("FpPattern")?,
+            first_by_set_values,
             search_always,
         })
     }
 
+    /// Before the first assembly: the pattern of `input`'s entries and their positions from two
+    /// evaluations ([`csr::record`]); `jac` (and the fixed-stress matrix `sp` with its extra
+    /// diagonal at "p"-split rows `rows`: the pressure block of that pattern plus the diagonal)
+    /// created on that pattern, on arrays of its own ([`Mat::replace_storage`]). Collective over
+    /// `world`.
+    fn create(
+        &mut self,
+        input: &JacobianInput,
+        jac: &mut Mat,
+        sp: Option<(&mut Mat, &[i32])>,
+        world: &SimpleCommunicator,
+    ) -> petsc::Result<()> {
+        self.event_pattern.begin()?;
+        let dofs = input.system.dofs;
+        let rank = world.rank() as usize;
+        let range = dofs.range(rank);
+        let rec = csr::record(
+            input,
+            range,
+            &dofs.rank_offset,
+            dofs.global_size(),
+            &mut self.remote,
+            world,
+        )
+        .map_err(|e| PetscError::new(&e))?;
+        let lens = rec.csr.lens();
+        let sp_csr = match &sp {
+            Some(_) => {
+                let rows = (dofs.p_split_first(rank), dofs.p_split_first(rank + 1));
+                let p = csr::pressure_block(&rec.csr, range.0, dofs, rows)
+                    .map_err(|e| PetscError::new(&format!("fixed-stress pattern: {e}")))?;
+                Some(p)
+            }
+            None => None,
+        };
+        jac.replace_storage(rec.csr)?;
+        if let (Some((sp, rows)), Some(p)) = (sp, sp_csr) {
+            sp.replace_storage(p)?;
+            self.fs = Some(fs_map(&jac.local_pattern()?, sp, rows, dofs)?);
+        }
+        self.slots = Some(Slots {
+            hash: rec.hash,
+            slot: rec.slot,
+            lens,
+        });
+        self.event_pattern.end()
+    }
+
     /// Assembles `input` into `jac` and, with `fs = Some((matrix, rows, values))`, the
     /// fixed-stress matrix: the pressure block of the Jacobian plus `values[k]` on the diagonal at
-    /// "p"-split row `rows[k]`. The matrices must have been assembled before, with their final
-    /// pattern. Collective over `world`.
+    /// "p"-split row `rows[k]`. The matrices are created on the pattern of `input` at the first
+    /// assembly (`DirectAssembly::create`); with `first_by_set_values` they must have been
+    /// assembled before, with their final pattern. Collective over `world`.
     pub fn assemble(
         &mut self,
         input: &JacobianInput,
@@ -263,6 +339,10 @@ impl DirectAssembly {
         mut fs: Option<(&mut Mat, &[i32], &[f64])>,
         world: &SimpleCommunicator,
     ) -> petsc::Result<Outcome> {
+        if self.slots.is_none() && !self.first_by_set_values && !jac.is_assembled()? {
+            let sp = fs.as_mut().map(|f| (&mut *f.0, f.1));
+            self.create(input, jac, sp, world)?;
+        }
         let system = input.system;
         let range = (system.range.0 as i32, system.range.1 as i32);
         let mut same = false;

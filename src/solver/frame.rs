@@ -139,9 +139,8 @@ pub fn install(
     let (u_first, u_count) = dofs.u_range(rank);
     let offset: usize = (0..rank).map(|r| dofs.u_range(r).1).sum();
     let nblocks = u_count / 2;
-    let ones: Vec<Int> = vec![1; nblocks];
-    let zeros: Vec<Int> = vec![0; nblocks];
-    let mut r = Mat::new_square(world, "fpframe_", u_count, 2, &ones, &zeros).map_err(pe)?;
+    let nnz = |_: &str| (vec![1 as Int; nblocks], vec![0 as Int; nblocks]);
+    let mut r = Mat::new_square(world, "fpframe_", u_count, 2, nnz).map_err(pe)?;
     let mut blocks = vec![[1.0, 0.0, 0.0, 1.0]; nblocks];
     let angles = copy_angles(mesh, fm, dirichlet, band);
     let mut rotated = 0u64;

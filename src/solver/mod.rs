@@ -11,6 +11,7 @@ use std::rc::Rc;
 use std::time::Instant;
 
 pub mod coo;
+mod csr;
 pub mod direct;
 
 /// Built-in solver recipes (the files in `petsc-options/`, embedded so the binary works from any
@@ -417,8 +418,10 @@ impl Callbacks<'_> {
                 "-fp_assembly_coo_rebuild",
             )?)));
         }
+        let mechanics_once = self.linear && self.system.flow.is_none();
         Ok(Assembly::Direct(direct::DirectAssembly::new(
             Options::has("-fp_assembly_direct_search")?,
+            !first_assembly_makes_pattern(mechanics_once)?,
         )?))
     }
 
@@ -434,7 +437,7 @@ impl Callbacks<'_> {
     ) -> petsc::Result<()> {
         match assembly {
             Assembly::SetValues => return self.assemble_set_values(xl, info, jac),
-            Assembly::Direct(_) if !jac.is_assembled()? => {
+            Assembly::Direct(d) if d.first_by_set_values && !jac.is_assembled()? => {
                 return self.assemble_set_values(xl, info, jac)
             }
             _ => {}
@@ -573,6 +576,37 @@ impl SnesCallbacks for Callbacks<'_> {
         s.jacobian_assemblies += 1;
         Ok(())
     }
+}
+
+/// Whether the first Jacobian assembly creates the Jacobian and the fixed-stress matrix on a
+/// pattern of its own (`DirectAssembly::create` in [`direct`]); they then need no
+/// preallocation. It takes direct assembly (no `-fp_assembly_setvalues` or `-fp_assembly_coo`)
+/// and both matrices of an AIJ type (`-mat_type` and `-fs_mat_type` absent, `aij`, `seqaij` or
+/// `mpiaij`; [`Callbacks::choose_assembly`] decides from the types the matrices got, which these
+/// options give). `-fp_assembly_first_setvalues` says no, `-fp_assembly_first_pattern` yes, and
+/// by default it is yes except in a linear scene without flow (`mechanics_once`), whose Jacobian
+/// is assembled once: making the pattern, then the values (1.55 to 1.65 s at 1.1M triangles,
+/// docs/performance.md) costs more than `MatSetValues` into the mesh graph's exact
+/// preallocation (1.33 to 1.58 s, plus 0.37 to 0.40 s for the preallocation), while every later
+/// assembly and the position search pay it back in the other scenes.
+pub fn first_assembly_makes_pattern(mechanics_once: bool) -> petsc::Result<bool> {
+    for key in [
+        "-fp_assembly_setvalues",
+        "-fp_assembly_coo",
+        "-fp_assembly_first_setvalues",
+    ] {
+        if Options::has(key)? {
+            return Ok(false);
+        }
+    }
+    for key in ["-mat_type", "-fs_mat_type"] {
+        if let Some(t) = Options::get_string(key)? {
+            if !matches!(t.as_str(), "aij" | "seqaij" | "mpiaij") {
+                return Ok(false);
+            }
+        }
+    }
+    Ok(!mechanics_once || Options::has("-fp_assembly_first_pattern")?)
 }
 
 /// A PETSc option holding a number >= 0, `default` when absent; a bad value is an error naming
