@@ -537,6 +537,21 @@ impl SplitCsr {
     }
 }
 
+/// Whether `ptr` / `cols` are a CSR block PETSc can work on: row pointers from 0 to the number
+/// of columns, never decreasing; columns in `lo..hi`, increasing within a row.
+fn csr_block_fits(ptr: &[Int], cols: &[Int], lo: Int, hi: Int) -> bool {
+    ptr.first() == Some(&0)
+        && ptr.last().map(|&e| e as usize) == Some(cols.len())
+        && ptr.windows(2).all(|w| {
+            w[0] <= w[1]
+                && w[1] as usize <= cols.len()
+                && cols[w[0] as usize..w[1] as usize]
+                    .windows(2)
+                    .all(|c| c[0] < c[1])
+        })
+        && cols.iter().all(|&c| c >= lo && c < hi)
+}
+
 /// Arrays a sequential AIJ block works on in place (created on them, not copied): they live in a
 /// PETSc container composed on the block, so they go when the block goes.
 struct BlockArrays {
@@ -624,19 +639,8 @@ impl Mat {
         if csr.rows() != rows || csr.off_ptr.len() != rows + 1 {
             return bad("the pattern has another number of rows than the rank owns");
         }
-        let fits = |ptr: &[Int], cols: &[Int], lo: Int, hi: Int| {
-            ptr.first() == Some(&0)
-                && ptr.last().map(|&e| e as usize) == Some(cols.len())
-                && ptr.windows(2).all(|w| {
-                    w[0] <= w[1]
-                        && cols[w[0] as usize..w[1] as usize]
-                            .windows(2)
-                            .all(|c| c[0] < c[1])
-                })
-                && cols.iter().all(|&c| c >= lo && c < hi)
-        };
-        if !fits(&csr.diag_ptr, &csr.diag_cols, 0, c1 - c0)
-            || !fits(&csr.off_ptr, &csr.off_cols, 0, cn)
+        if !csr_block_fits(&csr.diag_ptr, &csr.diag_cols, 0, c1 - c0)
+            || !csr_block_fits(&csr.off_ptr, &csr.off_cols, 0, cn)
             || csr.off_cols.iter().any(|&c| c >= c0 && c < c1)
         {
             return bad("row pointers, columns or their order do not fit the matrix");
@@ -804,6 +808,35 @@ mod tests {
             off_ptr: vec![0, 2, 3],
             off_cols: vec![(1, 1), (9, 2), (7, 0)],
         }
+    }
+
+    #[test]
+    fn only_proper_csr_blocks_fit() {
+        assert!(csr_block_fits(&[0, 2, 3], &[0, 4, 1], 0, 5));
+        assert!(csr_block_fits(&[0, 0], &[], 0, 5), "an empty row");
+        assert!(csr_block_fits(&[0], &[], 0, 0), "no rows");
+        assert!(
+            !csr_block_fits(&[0, 2, 3], &[4, 0, 1], 0, 5),
+            "unsorted row"
+        );
+        assert!(
+            !csr_block_fits(&[0, 2, 3], &[0, 0, 1], 0, 5),
+            "repeated column"
+        );
+        assert!(
+            !csr_block_fits(&[0, 2, 3], &[0, 4, 5], 0, 5),
+            "column out of range"
+        );
+        assert!(
+            !csr_block_fits(&[0, 5, 3], &[0, 1, 2], 0, 5),
+            "pointer past the end"
+        );
+        assert!(
+            !csr_block_fits(&[0, 2, 2], &[0, 1, 2], 0, 5),
+            "last pointer short"
+        );
+        assert!(!csr_block_fits(&[1, 3], &[0, 1], 0, 5), "not from 0");
+        assert!(!csr_block_fits(&[], &[], 0, 5), "no row pointers");
     }
 
     #[test]

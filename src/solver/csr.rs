@@ -1,5 +1,4 @@
-//! The pattern of a Jacobian built from the sink calls of one evaluation, with the position of
-//! every entry: what lets the first direct assembly ([`super::direct`]) create the matrix on its
+//! The pattern of a Jacobian built from its own sink calls, with the position of every entry: what lets the first direct assembly ([`super::direct`]) create the matrix on its
 //! own arrays ([`Mat::replace_storage`](crate::petsc::Mat::replace_storage)) and add its values
 //! straight into them, instead of going through `MatSetValues` and searching the positions at the
 //! next assembly.
@@ -19,6 +18,7 @@ use super::JacobianInput;
 use crate::dof::DofMap;
 use crate::petsc::SplitCsr;
 use crate::system::MatSink;
+use mpi::collective::SystemOperation;
 use mpi::datatype::{Partition, PartitionMut};
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -56,9 +56,13 @@ struct FillSink<'a> {
     lo: i32,
     hi: i32,
     hash: u64,
+    /// Next free place of each row, and the end of its places.
     cursor: &'a mut [u32],
+    end: &'a [u32],
     entry: &'a mut [i32],
     place: &'a mut Vec<u32>,
+    /// A row got more entries than the first evaluation counted (those are dropped).
+    overflow: bool,
 }
 
 impl MatSink for FillSink<'_> {
@@ -69,8 +73,13 @@ impl MatSink for FillSink<'_> {
             if r < lo || r >= hi {
                 return;
             }
-            let c = &mut self.cursor[(r - lo) as usize];
+            let i = (r - lo) as usize;
+            let (c, end) = (&mut self.cursor[i], self.end[i]);
             for &col in cols.iter().filter(|&&col| col >= 0) {
+                if *c == end {
+                    self.overflow = true;
+                    return;
+                }
                 self.entry[*c as usize] = col;
                 self.place.push(*c);
                 *c += 1;
@@ -130,6 +139,13 @@ fn exchange(world: &SimpleCommunicator, firsts: &[usize], remote: &Remote) -> Ve
     received
 }
 
+/// Whether `flag` holds on any rank (collective over `world`).
+fn any_rank(world: &SimpleCommunicator, flag: bool) -> bool {
+    let mut any = 0i32;
+    world.all_reduce_into(&(flag as i32), &mut any, SystemOperation::max());
+    any > 0
+}
+
 /// Calls `f(local row, columns)` for every row in `rows` (row, count, columns; rows global, `lo`
 /// subtracted).
 fn for_each_flat_row(rows: &[i32], lo: i32, mut f: impl FnMut(usize, &[i32])) {
@@ -144,8 +160,8 @@ fn for_each_flat_row(rows: &[i32], lo: i32, mut f: impl FnMut(usize, &[i32])) {
 /// Builds the pattern of this rank's rows (`range`, square: the diagonal block's columns are the
 /// same range; `firsts` every rank's first row, `ncols` the global size) from two evaluations of
 /// `input` (count, then place), and the positions of its entries. The rows of other ranks are left
-/// in `remote`. An error when this rank has more entries than 32-bit positions reach. Collective
-/// over `world`.
+/// in `remote`. An error on every rank when one has more entries than 32-bit positions reach, or
+/// when the two evaluations made other calls. Collective over `world`.
 pub fn record(
     input: &JacobianInput,
     range: (usize, usize),
@@ -172,12 +188,13 @@ pub fn record(
     let mut total = 0u64;
     for i in 0..n {
         total += start[i + 1] as u64;
-        if total >= OFF as u64 {
-            return Err(format!(
-                "{total} Jacobian entries on one rank: more than 32-bit positions reach; run on more ranks"
-            ));
-        }
-        start[i + 1] = total as u32;
+        start[i + 1] = total.min(u32::MAX as u64) as u32;
+    }
+    if any_rank(world, total >= OFF as u64) {
+        return Err(format!(
+            "{total} Jacobian entries on this rank: more than 32-bit positions reach (2^31); \
+             run on more ranks"
+        ));
     }
     let mut cursor = start[..n].to_vec();
     let mut entry = vec![0i32; total as usize];
@@ -193,12 +210,23 @@ pub fn record(
         hi: hi as i32,
         hash: FNV_OFFSET,
         cursor: &mut cursor,
+        end: &start[1..],
         entry: &mut entry,
         place: &mut slot,
+        overflow: false,
     };
     input.evaluate(&mut fill);
-    let hash = fill.hash;
+    let (hash, overflow) = (fill.hash, fill.overflow);
+    // Every row filled exactly: the second evaluation made the calls the first one counted.
+    let short = cursor.iter().zip(&start[1..]).any(|(c, e)| c != e);
     drop(cursor);
+    if any_rank(world, overflow || short) {
+        return Err(
+            "the Jacobian's sink calls changed between two evaluations of one state \
+                    (a kernel whose calls are not deterministic)"
+                .to_string(),
+        );
+    }
     let csr = split_rows(&mut entry, &start, range, ncols, world.size() > 1);
     to_positions(&mut slot, &entry, csr.diag_cols.len() as u32);
     Ok(Recorded { csr, slot, hash })
@@ -369,6 +397,49 @@ mod tests {
         // (3,2) -> 2 twice, (3,4) -> 3 + 2; (2,2) -> 0, (2,5) -> 3 + 1, (2,3) -> 1, (2,0) -> 3,
         // (2,3) -> 1.
         assert_eq!(slot, [2, 2, 5, 0, 4, 1, 3, 1]);
+    }
+
+    /// Rows 0 and 1 of 3 owned (row 2 and up elsewhere): the count pass counts kept columns per
+    /// row and keeps the other row whole; the fill pass places columns and lists the places in
+    /// sink order, and drops (and flags) entries beyond what was counted instead of panicking.
+    #[test]
+    fn the_two_passes_count_then_place_and_catch_calls_that_changed() {
+        let calls = |sink: &mut dyn MatSink| {
+            sink.add(&[0, 2], &[1, -1, 0], &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+            sink.add(&[-1, 1], &[1], &[7.0, 8.0]);
+        };
+        let mut count = vec![0u32; 3];
+        let mut remote = Remote::default();
+        calls(&mut CountSink {
+            lo: 0,
+            hi: 2,
+            count: &mut count,
+            remote: &mut remote,
+        });
+        assert_eq!(count, [0, 2, 1]);
+        let mut kept = Vec::new();
+        remote.for_each_row(|r, cols| kept.push((r, cols.collect::<Vec<_>>())));
+        assert_eq!(kept, [(2, vec![1, 0])]);
+        let (mut cursor, end) = (vec![0u32, 2], [2u32, 3]);
+        let (mut entry, mut place) = (vec![-9; 3], Vec::new());
+        let mut fill = FillSink {
+            lo: 0,
+            hi: 2,
+            hash: FNV_OFFSET,
+            cursor: &mut cursor,
+            end: &end,
+            entry: &mut entry,
+            place: &mut place,
+            overflow: false,
+        };
+        calls(&mut fill);
+        assert!(!fill.overflow);
+        // One call more than counted: flagged, nothing written past the row.
+        fill.add(&[1], &[0], &[9.0]);
+        assert!(fill.overflow);
+        assert_eq!(entry, [1, 0, 1]);
+        assert_eq!(place, [0, 1, 2]);
+        assert_eq!(cursor, [2, 3]);
     }
 
     #[test]
