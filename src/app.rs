@@ -1468,8 +1468,9 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     // (`solver::direct`): they need no preallocation from the mesh graph then.
     let direct = solver::first_assembly_makes_pattern(!nonlinear && !flow_on)
         .map_err(|e| AppError::Run(e.to_string()))?;
+    let replaced = |kind: &str| direct && solver::coo::coo_supported(kind);
     let mut jac = Mat::new_square(world, "", nlocal, bs, |kind| {
-        if direct && solver::coo::coo_supported(kind) {
+        if replaced(kind) {
             return (vec![0; nlocal / bs], vec![0; nlocal / bs]);
         }
         let mut extra_pairs = fracture_pairs.clone();
@@ -1590,7 +1591,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         let coef = fixed_stress_scale()? * biot * biot / k_dr;
         let n = dofs.p_range(rank).1 + dofs.pf_range(rank).1;
         let sp = Mat::new_square(world, "fs_", n, 1, |kind| {
-            if direct && solver::coo::coo_supported(kind) {
+            if replaced(kind) {
                 return (vec![0; n], vec![0; n]);
             }
             let tpfa = &system.flow.as_ref().expect("flow").tpfa;

@@ -812,31 +812,23 @@ mod tests {
 
     #[test]
     fn only_proper_csr_blocks_fit() {
-        assert!(csr_block_fits(&[0, 2, 3], &[0, 4, 1], 0, 5));
-        assert!(csr_block_fits(&[0, 0], &[], 0, 5), "an empty row");
-        assert!(csr_block_fits(&[0], &[], 0, 0), "no rows");
-        assert!(
-            !csr_block_fits(&[0, 2, 3], &[4, 0, 1], 0, 5),
-            "unsorted row"
-        );
-        assert!(
-            !csr_block_fits(&[0, 2, 3], &[0, 0, 1], 0, 5),
-            "repeated column"
-        );
-        assert!(
-            !csr_block_fits(&[0, 2, 3], &[0, 4, 5], 0, 5),
-            "column out of range"
-        );
-        assert!(
-            !csr_block_fits(&[0, 5, 3], &[0, 1, 2], 0, 5),
-            "pointer past the end"
-        );
-        assert!(
-            !csr_block_fits(&[0, 2, 2], &[0, 1, 2], 0, 5),
-            "last pointer short"
-        );
-        assert!(!csr_block_fits(&[1, 3], &[0, 1], 0, 5), "not from 0");
-        assert!(!csr_block_fits(&[], &[], 0, 5), "no row pointers");
+        /// Row pointers, columns, bound of the columns, whether they fit, what the case is.
+        type Case<'a> = (&'a [Int], &'a [Int], Int, bool, &'a str);
+        let cases: [Case; 10] = [
+            (&[0, 2, 3], &[0, 4, 1], 5, true, "two rows"),
+            (&[0, 0], &[], 5, true, "an empty row"),
+            (&[0], &[], 0, true, "no rows"),
+            (&[0, 2, 3], &[4, 0, 1], 5, false, "unsorted row"),
+            (&[0, 2, 3], &[0, 0, 1], 5, false, "repeated column"),
+            (&[0, 2, 3], &[0, 4, 5], 5, false, "column out of range"),
+            (&[0, 5, 3], &[0, 1, 2], 5, false, "pointer past the end"),
+            (&[0, 2, 2], &[0, 1, 2], 5, false, "last pointer short"),
+            (&[1, 3], &[0, 1], 5, false, "not from 0"),
+            (&[], &[], 5, false, "no row pointers"),
+        ];
+        for (ptr, cols, hi, fits, what) in cases {
+            assert_eq!(csr_block_fits(ptr, cols, 0, hi), fits, "{what}");
+        }
     }
 
     #[test]

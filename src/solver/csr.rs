@@ -313,9 +313,9 @@ pub fn pressure_block(
 ) -> Result<SplitCsr, String> {
     let (first, end) = (p_rows.0 as i32, p_rows.1 as i32);
     let n = p_rows.1 - p_rows.0;
-    // (local "p"-split row, start, length) into `cols`, in Jacobian row order.
-    let mut rows: Vec<(usize, usize, usize)> = Vec::with_capacity(n);
-    let mut cols = Vec::new();
+    // Each "p"-split row's columns (sorted, no repeats) as (start, length) in `cols`.
+    let mut order: Vec<Option<(usize, usize)>> = vec![None; n];
+    let (mut cols, mut row) = (Vec::new(), Vec::new());
     for i in 0..jac.rows() {
         let pr = dofs.p_split_of_global((lo + i) as i32);
         if pr < 0 {
@@ -327,32 +327,26 @@ pub fn pressure_block(
                 lo + i
             ));
         }
-        let s = cols.len();
         let d = &jac.diag_cols[jac.diag_ptr[i] as usize..jac.diag_ptr[i + 1] as usize];
         let o = &jac.off_cols[jac.off_ptr[i] as usize..jac.off_ptr[i + 1] as usize];
-        cols.push(pr);
-        for c in d.iter().map(|&c| c + lo as i32).chain(o.iter().copied()) {
-            let pc = dofs.p_split_of_global(c);
-            if pc >= 0 {
-                cols.push(pc);
-            }
+        row.clear();
+        row.push(pr);
+        row.extend(
+            d.iter()
+                .map(|&c| c + lo as i32)
+                .chain(o.iter().copied())
+                .map(|c| dofs.p_split_of_global(c))
+                .filter(|&pc| pc >= 0),
+        );
+        row.sort_unstable();
+        row.dedup();
+        if order[(pr - first) as usize]
+            .replace((cols.len(), row.len()))
+            .is_some()
+        {
+            return Err(format!("pressure row {pr} twice"));
         }
-        cols[s..].sort_unstable();
-        let mut m = s;
-        for k in s..cols.len() {
-            if k == s || cols[k] != cols[m - 1] {
-                cols[m] = cols[k];
-                m += 1;
-            }
-        }
-        cols.truncate(m);
-        rows.push(((pr - first) as usize, s, m - s));
-    }
-    let mut order: Vec<Option<(usize, usize)>> = vec![None; n];
-    for &(r, s, m) in &rows {
-        if order[r].replace((s, m)).is_some() {
-            return Err(format!("pressure row {} twice", r as i32 + first));
-        }
+        cols.extend_from_slice(&row);
     }
     let mut out = SplitCsr {
         diag_ptr: vec![0],
