@@ -561,8 +561,10 @@ struct BlockArrays {
 }
 
 impl BlockArrays {
-    fn new(ptr: Vec<Int>, cols: Vec<Int>) -> Box<BlockArrays> {
-        let vals = vec![0.0; cols.len()];
+    /// The block's arrays, its values in `vals` (any contents: zeroed, sized to the block).
+    fn new(ptr: Vec<Int>, cols: Vec<Int>, mut vals: Vec<f64>) -> Box<BlockArrays> {
+        vals.clear();
+        vals.resize(cols.len(), 0.0);
         Box::new(BlockArrays { ptr, cols, vals })
     }
 }
@@ -612,8 +614,10 @@ impl Mat {
     /// assembled, in place of what it stored: PETSc works on the arrays of `csr` (no copy, no
     /// row-by-row insertion), which the matrix owns from now on. The object stays the same (what
     /// SNES, KSP or another handle refer to), and so do its options prefix, block sizes and near
-    /// null space; new non-zeros are an error. Collective.
-    pub fn replace_storage(&mut self, csr: SplitCsr) -> Result<()> {
+    /// null space; new non-zeros are an error. The diagonal block's values go to `spare` (any
+    /// contents; memory the caller has touched already is faster to use on this kind of machine
+    /// than fresh pages, which an empty vector gives). Collective.
+    pub fn replace_storage(&mut self, csr: SplitCsr, spare: Vec<f64>) -> Result<()> {
         let kind = self.type_name()?;
         let (mut r0, mut r1, mut c0, mut c1, mut cn) = (0, 0, 0, 0, 0);
         let (mut rbs, mut cbs) = (1, 1);
@@ -654,8 +658,8 @@ impl Mat {
                 ))
             }
         };
-        let mut d = BlockArrays::new(csr.diag_ptr, csr.diag_cols);
-        let mut o = BlockArrays::new(csr.off_ptr, csr.off_cols);
+        let mut d = BlockArrays::new(csr.diag_ptr, csr.diag_cols, spare);
+        let mut o = BlockArrays::new(csr.off_ptr, csr.off_cols, Vec::new());
         let mut new: sys::Mat = std::ptr::null_mut();
         // SAFETY: `comm` was filled by PetscObjectGetComm above. The arrays are checked above and
         // live on the heap (moving a Box does not move them) until the blocks that use them are

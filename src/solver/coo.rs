@@ -30,8 +30,8 @@ pub(crate) const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
 
 #[inline]
-fn mix(h: u64, w: u32) -> u64 {
-    (h ^ w as u64).wrapping_mul(FNV_PRIME)
+fn mix(h: u64, w: u64) -> u64 {
+    (h ^ w).wrapping_mul(FNV_PRIME)
 }
 
 /// Calls `f(row, its values)` for every non-negative row of a sink call (`vals` row-major).
@@ -50,12 +50,21 @@ pub(crate) fn for_each_row(
     }
 }
 
-/// `h` updated with the index arguments of one sink call (FNV-1a over their lengths and values).
+/// `h` updated with the index arguments of one sink call: FNV-1a over their lengths and values,
+/// two indices to a 64-bit word (half the chain of dependent multiplications of one word each;
+/// the multiplications carry a difference upward only, but never lose one, which is all a check
+/// of the same calls needs).
 #[inline]
 pub(crate) fn hash_call(h: u64, rows: &[i32], cols: &[i32]) -> u64 {
-    let mut h = mix(mix(h, rows.len() as u32), cols.len() as u32);
-    for &r in rows.iter().chain(cols) {
-        h = mix(h, r as u32);
+    let mut h = mix(h, ((rows.len() as u64) << 32) | cols.len() as u64);
+    for part in [rows, cols] {
+        let mut words = part.chunks_exact(2);
+        for w in &mut words {
+            h = mix(h, (w[0] as u32 as u64) | ((w[1] as u32 as u64) << 32));
+        }
+        if let [r] = words.remainder() {
+            h = mix(h, *r as u32 as u64);
+        }
     }
     h
 }
@@ -354,6 +363,28 @@ impl CooAssembly {
 mod tests {
     use super::*;
     use crate::system::DenseSink;
+
+    /// The hash of a call tells apart calls with other indices, another order, another split
+    /// between rows and columns, an odd last index or a sign, and is the same for the same call.
+    #[test]
+    fn the_call_hash_tells_index_arguments_apart() {
+        let h = |rows: &[i32], cols: &[i32]| hash_call(FNV_OFFSET, rows, cols);
+        let base = h(&[4, 5, 6], &[1, 2]);
+        assert_eq!(base, h(&[4, 5, 6], &[1, 2]));
+        for other in [
+            h(&[5, 4, 6], &[1, 2]),
+            h(&[4, 5, 6], &[2, 1]),
+            h(&[4, 5], &[6, 1, 2]),
+            h(&[4, 5, 7], &[1, 2]),
+            h(&[4, 5, 6], &[1, -2]),
+            h(&[4, 5, 6], &[1, 2, 0]),
+        ] {
+            assert_ne!(base, other);
+        }
+        // Two calls are not one call with both calls' indices.
+        let two = hash_call(h(&[4], &[1]), &[5], &[2]);
+        assert_ne!(two, h(&[4, 5], &[1, 2]));
+    }
 
     /// Three calls; with `dirichlet_col` one column of the second is dropped (index -1).
     fn feed(sink: &mut dyn MatSink, dirichlet_col: bool) {

@@ -11,8 +11,19 @@
 //! columns are then kept (a marker per column), sorted and split into the diagonal and
 //! off-diagonal block, every placed entry becomes its position, and the list of places becomes the
 //! list of positions in sink order, which is the order [`super::direct`] adds values in.
+//!
+//! A row that every call has right after the row before it, and only so (a node's y displacement
+//! row after its x row), is that row's twin: the first evaluation flags the rows a call has
+//! without such a neighbour, the second only lists a twin's places, and the twin gets the row
+//! before's columns and its entries their positions shifted past that row's, instead of being
+//! sorted out again (two thirds of the entries of a coupled scene are displacement rows). The
+//! memory the entries were placed in becomes the values of the diagonal block: already touched,
+//! it is cheaper than fresh pages.
+//!
+//! The fixed-stress matrix of the "p" split gets the pressure block of the pattern, with the
+//! pairs of positions its values are copied along ([`pressure_block`]).
 
-use super::coo::{for_each_row, hash_call, FNV_OFFSET};
+use super::coo::{hash_call, FNV_OFFSET};
 use super::direct::Remote;
 use super::JacobianInput;
 use crate::dof::DofMap;
@@ -26,32 +37,70 @@ use mpi::traits::*;
 /// Marks a position in the off-diagonal block while the diagonal block's length is not known.
 const OFF: u32 = 1 << 31;
 
+/// A row that some call has without the row after it (`NOT_FOLLOWED`) or without the row before
+/// it (`NOT_PRECEDED`), right beside it in the call's rows.
+const NOT_FOLLOWED: u8 = 1;
+const NOT_PRECEDED: u8 = 2;
+
 /// Pass 1: counts the kept (non-negative column) entries of every owned row, keeps the rows of
-/// other ranks whole.
+/// other ranks whole, and flags the owned rows a call has without their neighbour row beside them
+/// (what [`twin_rows`] needs).
 struct CountSink<'a> {
     lo: i32,
     hi: i32,
     /// Entries of local row `i` at `count[i + 1]`.
     count: &'a mut [u32],
+    /// [`NOT_FOLLOWED`] and [`NOT_PRECEDED`] of local row `i`.
+    alone: &'a mut [u8],
     remote: &'a mut Remote,
 }
 
 impl MatSink for CountSink<'_> {
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
         let kept = cols.iter().filter(|&&c| c >= 0).count() as u32;
-        let (lo, hi) = (self.lo, self.hi);
-        for_each_row(rows, cols, vals, |r, row| {
-            if r >= lo && r < hi {
-                self.count[(r - lo) as usize + 1] += kept;
-            } else {
-                self.remote.push(r, cols, row);
+        let (lo, hi, n) = (self.lo, self.hi, cols.len());
+        for (a, &r) in rows.iter().enumerate() {
+            if r < 0 {
+                continue;
             }
-        });
+            if r < lo || r >= hi {
+                self.remote.push(r, cols, &vals[a * n..(a + 1) * n]);
+                continue;
+            }
+            let i = (r - lo) as usize;
+            self.count[i + 1] += kept;
+            if rows.get(a + 1) != Some(&(r + 1)) {
+                self.alone[i] |= NOT_FOLLOWED;
+            }
+            if a == 0 || rows[a - 1] != r - 1 {
+                self.alone[i] |= NOT_PRECEDED;
+            }
+        }
     }
 }
 
+/// Marks each row that is the twin of the row before: neither is ever without the other beside
+/// it (`alone`; rows that got rows from other ranks are flagged both ways), the first right before
+/// the second, so the twin's columns are those of the row before, call by call (a node's x and y
+/// displacement rows, which every element call has side by side). Rows pair from the first on.
+fn twin_rows(alone: &[u8]) -> Vec<bool> {
+    let n = alone.len();
+    let mut twin = vec![false; n];
+    let mut i = 0;
+    while i + 1 < n {
+        if alone[i] & NOT_FOLLOWED == 0 && alone[i + 1] & NOT_PRECEDED == 0 {
+            twin[i + 1] = true;
+            i += 2;
+        } else {
+            i += 1;
+        }
+    }
+    twin
+}
+
 /// Pass 2: puts every kept column of an owned row at the row's next free place in `entry` and
-/// lists those places in sink order; hashes the index arguments of every call.
+/// lists those places in sink order; a twin row ([`twin_rows`]) only takes and lists its places
+/// ([`split_rows`] fills them from the row before). Hashes the index arguments of every call.
 struct FillSink<'a> {
     lo: i32,
     hi: i32,
@@ -61,30 +110,39 @@ struct FillSink<'a> {
     end: &'a [u32],
     entry: &'a mut [i32],
     place: &'a mut Vec<u32>,
-    /// A row got more entries than the first evaluation counted (those are dropped).
+    twin: &'a [bool],
+    /// A row got more entries than the first evaluation counted (those are dropped), or a twin
+    /// came without its row before.
     overflow: bool,
 }
 
 impl MatSink for FillSink<'_> {
-    fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
+    fn add(&mut self, rows: &[i32], cols: &[i32], _vals: &[f64]) {
         self.hash = hash_call(self.hash, rows, cols);
         let (lo, hi) = (self.lo, self.hi);
-        for_each_row(rows, cols, vals, |r, _| {
+        for (a, &r) in rows.iter().enumerate() {
             if r < lo || r >= hi {
-                return;
+                continue;
             }
             let i = (r - lo) as usize;
+            let twin = self.twin[i];
+            if twin && (a == 0 || rows[a - 1] != r - 1) {
+                self.overflow = true;
+                return;
+            }
             let (c, end) = (&mut self.cursor[i], self.end[i]);
             for &col in cols.iter().filter(|&&col| col >= 0) {
                 if *c == end {
                     self.overflow = true;
                     return;
                 }
-                self.entry[*c as usize] = col;
+                if !twin {
+                    self.entry[*c as usize] = col;
+                }
                 self.place.push(*c);
                 *c += 1;
             }
-        });
+        }
     }
 }
 
@@ -95,6 +153,9 @@ pub struct Recorded {
     pub csr: SplitCsr,
     pub slot: Vec<u32>,
     pub hash: u64,
+    /// The memory the pattern was made in (touched, its contents of no use): room for the values
+    /// of the diagonal block.
+    pub spare: Vec<f64>,
 }
 
 /// Sends each rank the pattern of the rows in `remote` that it owns (`firsts[k]` is rank k's
@@ -175,16 +236,21 @@ pub fn record(
     remote.clear();
     // Entries per row (the other ranks' rows they send included), then where each row starts.
     let mut start = vec![0u32; n + 1];
+    let mut alone = vec![0u8; n];
     input.evaluate(&mut CountSink {
         lo: lo as i32,
         hi: hi as i32,
         count: &mut start,
+        alone: &mut alone,
         remote,
     });
     let received = exchange(world, firsts, remote);
     for_each_flat_row(&received, lo as i32, |r, cs| {
-        start[r + 1] += cs.len() as u32
+        start[r + 1] += cs.len() as u32;
+        alone[r] = NOT_FOLLOWED | NOT_PRECEDED;
     });
+    let twin = twin_rows(&alone);
+    drop(alone);
     let mut total = 0u64;
     for i in 0..n {
         total += start[i + 1] as u64;
@@ -197,7 +263,9 @@ pub fn record(
         ));
     }
     let mut cursor = start[..n].to_vec();
-    let mut entry = vec![0i32; total as usize];
+    // Entries in memory that the values of the diagonal block (no more than the entries) reuse.
+    let mut spare = vec![0.0f64; (total as usize).div_ceil(2)];
+    let entry = &mut bytemuck::cast_slice_mut::<f64, i32>(&mut spare)[..total as usize];
     for_each_flat_row(&received, lo as i32, |r, cs| {
         let c = &mut cursor[r];
         entry[*c as usize..*c as usize + cs.len()].copy_from_slice(cs);
@@ -211,8 +279,9 @@ pub fn record(
         hash: FNV_OFFSET,
         cursor: &mut cursor,
         end: &start[1..],
-        entry: &mut entry,
+        entry,
         place: &mut slot,
+        twin: &twin,
         overflow: false,
     };
     input.evaluate(&mut fill);
@@ -227,19 +296,29 @@ pub fn record(
                 .to_string(),
         );
     }
-    let csr = split_rows(&mut entry, &start, range, ncols, world.size() > 1);
-    to_positions(&mut slot, &entry, csr.diag_cols.len() as u32);
-    Ok(Recorded { csr, slot, hash })
+    let csr = split_rows(entry, &start, &twin, range, ncols, world.size() > 1);
+    to_positions(&mut slot, entry, csr.diag_cols.len() as u32);
+    // Room for the values, exactly (growing by the vector's rule would double the mapping).
+    spare.reserve_exact(csr.diag_cols.len().saturating_sub(spare.len()));
+    Ok(Recorded {
+        csr,
+        slot,
+        hash,
+        spare,
+    })
 }
 
 /// The pattern of the rows whose entries (columns) are `entry[start[i]..start[i + 1]]`, rows
 /// `range` (the diagonal block's columns too), columns below `ncols`: each row's distinct columns,
 /// sorted and split into the two blocks; each entry becomes its position in its block (an
-/// off-diagonal one marked with [`OFF`]). `off` says whether there may be off-diagonal columns
-/// (room is reserved for them).
+/// off-diagonal one marked with [`OFF`]). A twin row (`twin`, its entries not filled: those of
+/// the row before, in the same order) gets the columns of the row before, and its entries their
+/// positions, shifted past that row's. `off` says whether there may be off-diagonal columns (room
+/// is reserved for them).
 fn split_rows(
     entry: &mut [i32],
     start: &[u32],
+    twin: &[bool],
     range: (usize, usize),
     ncols: usize,
     off: bool,
@@ -262,6 +341,25 @@ fn split_rows(
     let mut distinct = Vec::new();
     let (lo, hi) = (range.0 as i32, range.1 as i32);
     for i in 0..n {
+        if twin[i] && i > 0 {
+            // The row before is the last one pushed.
+            let (d0, d1) = (csr.diag_ptr[i - 1], csr.diag_ptr[i]);
+            let (o0, o1) = (csr.off_ptr[i - 1], csr.off_ptr[i]);
+            csr.diag_cols.extend_from_within(d0 as usize..d1 as usize);
+            csr.off_cols.extend_from_within(o0 as usize..o1 as usize);
+            csr.diag_ptr.push(csr.diag_cols.len() as i32);
+            csr.off_ptr.push(csr.off_cols.len() as i32);
+            let (d, o) = (d1 - d0, o1 - o0);
+            let (before, here) = entry.split_at_mut(start[i] as usize);
+            let lead = &before[start[i - 1] as usize..];
+            let own = &mut here[..(start[i + 1] - start[i]) as usize];
+            let (d, o) = (d as u32, o as u32);
+            for (e, &p) in own.iter_mut().zip(lead) {
+                let p = p as u32;
+                *e = (if p & OFF != 0 { p + o } else { p + d }) as i32;
+            }
+            continue;
+        }
         let row = &mut entry[start[i] as usize..start[i + 1] as usize];
         distinct.clear();
         for &c in row.iter() {
@@ -301,21 +399,37 @@ fn to_positions(slot: &mut [u32], entry: &[i32], nd: u32) {
     }
 }
 
+/// The fixed-stress matrix of the "p" split as [`pressure_block`] makes it: its pattern, the
+/// (Jacobian position, fixed-stress position) of every pressure-pressure entry of the Jacobian
+/// in the order of the "p"-split rows, and the position of each row's diagonal (positions as
+/// [`crate::petsc::LocalPattern`] numbers them).
+pub struct PressureBlock {
+    pub csr: SplitCsr,
+    pub pairs: Vec<(u32, u32)>,
+    pub diag: Vec<u32>,
+}
+
 /// The pattern of this rank's rows of the fixed-stress matrix (numbered like the "p" split, rows
 /// `p_rows`): the pressure-pressure entries of the Jacobian pattern `jac` (this rank's rows from
-/// global row `lo`) and the diagonal of every pressure row. An error when a "p"-split row is
-/// outside `p_rows` or missing.
+/// global row `lo`) and the diagonal of every pressure row, with where each Jacobian entry goes.
+/// An error when a "p"-split row is outside `p_rows`, missing or there twice.
 pub fn pressure_block(
     jac: &SplitCsr,
     lo: usize,
     dofs: &DofMap,
     p_rows: (usize, usize),
-) -> Result<SplitCsr, String> {
+) -> Result<PressureBlock, String> {
     let (first, end) = (p_rows.0 as i32, p_rows.1 as i32);
     let n = p_rows.1 - p_rows.0;
-    // Each "p"-split row's columns (sorted, no repeats) as (start, length) in `cols`.
+    let nd = jac.diag_cols.len();
+    // Each "p"-split row's (column, Jacobian position) (sorted, no repeats; the diagonal's
+    // position NONE when the Jacobian does not store it) as (start, length) in `cols`.
+    const NONE: u32 = u32::MAX;
     let mut order: Vec<Option<(usize, usize)>> = vec![None; n];
-    let (mut cols, mut row) = (Vec::new(), Vec::new());
+    // Capacity for every Jacobian entry and a diagonal per row, of which only what is written
+    // costs memory: growing vectors of this size would copy them into fresh memory again and again.
+    let mut cols = Vec::with_capacity(nd + jac.off_cols.len() + n);
+    let mut row = Vec::new();
     for i in 0..jac.rows() {
         let pr = dofs.p_split_of_global((lo + i) as i32);
         if pr < 0 {
@@ -327,19 +441,25 @@ pub fn pressure_block(
                 lo + i
             ));
         }
-        let d = &jac.diag_cols[jac.diag_ptr[i] as usize..jac.diag_ptr[i + 1] as usize];
-        let o = &jac.off_cols[jac.off_ptr[i] as usize..jac.off_ptr[i + 1] as usize];
+        let (d0, d1) = (jac.diag_ptr[i] as usize, jac.diag_ptr[i + 1] as usize);
+        let (o0, o1) = (jac.off_ptr[i] as usize, jac.off_ptr[i + 1] as usize);
         row.clear();
-        row.push(pr);
-        row.extend(
-            d.iter()
-                .map(|&c| c + lo as i32)
-                .chain(o.iter().copied())
-                .map(|c| dofs.p_split_of_global(c))
-                .filter(|&pc| pc >= 0),
-        );
+        for (j, &c) in jac.diag_cols[d0..d1].iter().enumerate() {
+            let pc = dofs.p_split_of_global(c + lo as i32);
+            if pc >= 0 {
+                row.push((pc, (d0 + j) as u32));
+            }
+        }
+        for (j, &c) in jac.off_cols[o0..o1].iter().enumerate() {
+            let pc = dofs.p_split_of_global(c);
+            if pc >= 0 {
+                row.push((pc, (nd + o0 + j) as u32));
+            }
+        }
+        // After a stored diagonal, which the dedup keeps.
+        row.push((pr, NONE));
         row.sort_unstable();
-        row.dedup();
+        row.dedup_by_key(|e| e.0);
         if order[(pr - first) as usize]
             .replace((cols.len(), row.len()))
             .is_some()
@@ -348,23 +468,49 @@ pub fn pressure_block(
         }
         cols.extend_from_slice(&row);
     }
-    let mut out = SplitCsr {
-        diag_ptr: vec![0],
-        off_ptr: vec![0],
-        ..SplitCsr::default()
+    let mut out = PressureBlock {
+        csr: SplitCsr {
+            diag_ptr: Vec::with_capacity(n + 1),
+            diag_cols: Vec::with_capacity(cols.len()),
+            off_ptr: Vec::with_capacity(n + 1),
+            off_cols: Vec::with_capacity(cols.len()),
+        },
+        pairs: Vec::with_capacity(cols.len()),
+        diag: vec![0; n],
     };
+    let csr = &mut out.csr;
+    csr.diag_ptr.push(0);
+    csr.off_ptr.push(0);
     for (r, o) in order.iter().enumerate() {
         let (s, m) =
             o.ok_or_else(|| format!("no Jacobian row for pressure row {}", r as i32 + first))?;
-        for &c in &cols[s..s + m] {
-            if c >= first && c < end {
-                out.diag_cols.push(c - first);
+        for &(c, j) in &cols[s..s + m] {
+            let at = if c >= first && c < end {
+                csr.diag_cols.push(c - first);
+                (csr.diag_cols.len() - 1) as u32
             } else {
-                out.off_cols.push(c);
+                csr.off_cols.push(c);
+                OFF | (csr.off_cols.len() - 1) as u32
+            };
+            if j != NONE {
+                out.pairs.push((j, at));
+            }
+            if c == r as i32 + first {
+                out.diag[r] = at;
             }
         }
-        out.diag_ptr.push(out.diag_cols.len() as i32);
-        out.off_ptr.push(out.off_cols.len() as i32);
+        csr.diag_ptr.push(csr.diag_cols.len() as i32);
+        csr.off_ptr.push(csr.off_cols.len() as i32);
+    }
+    csr.diag_cols.shrink_to_fit();
+    csr.off_cols.shrink_to_fit();
+    let nd = csr.diag_cols.len() as u32;
+    let position = |p: u32| if p & OFF != 0 { nd + (p & !OFF) } else { p };
+    for (_, at) in out.pairs.iter_mut() {
+        *at = position(*at);
+    }
+    for at in out.diag.iter_mut() {
+        *at = position(*at);
     }
     Ok(out)
 }
@@ -379,7 +525,7 @@ mod tests {
     fn rows_are_split_sorted_without_repeats_and_every_entry_finds_its_position() {
         let mut entry = vec![3, 0, 3, 5, 2, 2, 2, 4];
         let start = [0u32, 5, 8];
-        let csr = split_rows(&mut entry, &start, (2, 4), 6, true);
+        let csr = split_rows(&mut entry, &start, &[false; 2], (2, 4), 6, true);
         assert_eq!(csr.diag_ptr, [0, 2, 3]);
         assert_eq!(csr.diag_cols, [0, 1, 0]);
         assert_eq!(csr.off_ptr, [0, 2, 3]);
@@ -403,11 +549,13 @@ mod tests {
             sink.add(&[-1, 1], &[1], &[7.0, 8.0]);
         };
         let mut count = vec![0u32; 3];
+        let mut alone = vec![0u8; 2];
         let mut remote = Remote::default();
         calls(&mut CountSink {
             lo: 0,
             hi: 2,
             count: &mut count,
+            alone: &mut alone,
             remote: &mut remote,
         });
         assert_eq!(count, [0, 2, 1]);
@@ -424,6 +572,7 @@ mod tests {
             end: &end,
             entry: &mut entry,
             place: &mut place,
+            twin: &[false; 2],
             overflow: false,
         };
         calls(&mut fill);
@@ -436,10 +585,137 @@ mod tests {
         assert_eq!(cursor, [2, 3]);
     }
 
+    /// Rows 0 to 3 of 6 (columns 4 and 5 in the off-diagonal block): rows 0 and 1 always side by
+    /// side; row 1 once followed by row 2, row 2 and 3 once together but row 3 once alone.
+    fn calls_with_twins(sink: &mut dyn MatSink) {
+        sink.add(&[0, 1], &[1, 5, 0], &[0.0; 6]);
+        sink.add(&[2, 3], &[2, -1, 3], &[0.0; 6]);
+        sink.add(&[0, 1, 2], &[0, 2, 4], &[0.0; 9]);
+        sink.add(&[3], &[3, 5], &[0.0; 2]);
+        sink.add(&[1, 0], &[0], &[0.0; 2]);
+    }
+
+    /// The pattern and positions of `calls` on rows 0 to 3 of 6 (one rank) as [`record`] makes
+    /// them, the rows paired or (`pair` false) not.
+    fn one_rank_pattern(calls: fn(&mut dyn MatSink), pair: bool) -> (SplitCsr, Vec<u32>) {
+        let n = 4;
+        let (mut start, mut alone) = (vec![0u32; n + 1], vec![0u8; n]);
+        let mut remote = Remote::default();
+        calls(&mut CountSink {
+            lo: 0,
+            hi: n as i32,
+            count: &mut start,
+            alone: &mut alone,
+            remote: &mut remote,
+        });
+        let twin = if pair {
+            twin_rows(&alone)
+        } else {
+            vec![false; n]
+        };
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut cursor = start[..n].to_vec();
+        let (mut entry, mut slot) = (vec![-9; start[n] as usize], Vec::new());
+        let mut fill = FillSink {
+            lo: 0,
+            hi: n as i32,
+            hash: FNV_OFFSET,
+            cursor: &mut cursor,
+            end: &start[1..],
+            entry: &mut entry,
+            place: &mut slot,
+            twin: &twin,
+            overflow: false,
+        };
+        calls(&mut fill);
+        assert!(!fill.overflow);
+        assert_eq!(cursor, start[1..]);
+        let csr = split_rows(&mut entry, &start, &twin, (0, n), 6, true);
+        to_positions(&mut slot, &entry, csr.diag_cols.len() as u32);
+        (csr, slot)
+    }
+
+    /// Each row is flagged by the calls that have it without its neighbour beside it. With a call
+    /// that has row 1 before row 0, no rows pair; without it, rows 0 and 1 do (2 and 3 do not: 3
+    /// is alone in a call). The pattern and every position are then those of the rows placed one
+    /// by one, the twin's taken from row 0 with its shift in both blocks.
+    #[test]
+    fn twin_rows_take_the_pattern_and_positions_of_the_row_before() {
+        let mut alone = vec![0u8; 4];
+        calls_with_twins(&mut CountSink {
+            lo: 0,
+            hi: 4,
+            count: &mut [0; 5],
+            alone: &mut alone,
+            remote: &mut Remote::default(),
+        });
+        // Row 0: first in three calls, last in one; row 1: last in one, before 0 in one; row 2:
+        // first of one call and last of another; row 3: last of one, alone in one.
+        assert_eq!(alone, [NOT_PRECEDED | NOT_FOLLOWED; 4]);
+        assert_eq!(twin_rows(&alone), [false; 4]);
+        let four = |sink: &mut dyn MatSink| {
+            sink.add(&[0, 1], &[1, 5, 0], &[0.0; 6]);
+            sink.add(&[2, 3], &[2, -1, 3], &[0.0; 6]);
+            sink.add(&[0, 1, 2], &[0, 2, 4], &[0.0; 9]);
+            sink.add(&[3], &[3, 5], &[0.0; 2]);
+        };
+        let mut alone = vec![0u8; 4];
+        four(&mut CountSink {
+            lo: 0,
+            hi: 4,
+            count: &mut [0; 5],
+            alone: &mut alone,
+            remote: &mut Remote::default(),
+        });
+        assert_eq!(twin_rows(&alone), [false, true, false, false]);
+        let (paired, slot_paired) = one_rank_pattern(four, true);
+        let (single, slot_single) = one_rank_pattern(four, false);
+        assert_eq!(paired.diag_ptr, single.diag_ptr);
+        assert_eq!(paired.diag_cols, single.diag_cols);
+        assert_eq!(paired.off_ptr, single.off_ptr);
+        assert_eq!(paired.off_cols, single.off_cols);
+        assert_eq!(slot_paired, slot_single);
+        // Rows 0 and 1: diagonal columns 0, 1, 2 and off-diagonal 4, 5; the twin's after them.
+        assert_eq!(paired.diag_ptr[..3], [0, 3, 6]);
+        assert_eq!(paired.off_cols[..4], [4, 5, 4, 5]);
+        let nd = paired.diag_cols.len() as u32;
+        // Sink order: (0,1) (0,5) (0,0), then row 1's; row 1's (1,5) is after row 0's two
+        // off-diagonal entries.
+        assert_eq!(slot_paired[..6], [1, nd + 1, 0, 4, nd + 3, 3]);
+        // The same on a call list whose pairs break: nothing pairs, the pattern is the same.
+        let (broken, _) = one_rank_pattern(calls_with_twins, true);
+        let (plain, _) = one_rank_pattern(calls_with_twins, false);
+        assert_eq!(broken.diag_cols, plain.diag_cols);
+    }
+
+    /// A twin that comes without its row before in the second evaluation is caught.
+    #[test]
+    fn a_twin_without_its_row_before_is_a_changed_call() {
+        let (mut cursor, end) = (vec![0u32, 1], [1u32, 2]);
+        let (mut entry, mut place) = (vec![0; 2], Vec::new());
+        let mut fill = FillSink {
+            lo: 0,
+            hi: 2,
+            hash: FNV_OFFSET,
+            cursor: &mut cursor,
+            end: &end,
+            entry: &mut entry,
+            place: &mut place,
+            twin: &[false, true],
+            overflow: false,
+        };
+        fill.add(&[0, 1], &[0], &[0.0; 2]);
+        assert!(!fill.overflow);
+        fill.add(&[1], &[1], &[0.0]);
+        assert!(fill.overflow);
+    }
+
     #[test]
     fn one_rank_rows_have_no_off_diagonal_block() {
         let mut entry = vec![1, 0, 1, 0, 0];
-        let csr = split_rows(&mut entry, &[0, 3, 5], (0, 2), 2, false);
+        let csr = split_rows(&mut entry, &[0, 3, 5], &[false; 2], (0, 2), 2, false);
         assert_eq!(
             (csr.diag_ptr, csr.diag_cols),
             (vec![0, 2, 3], vec![0, 1, 0])

@@ -16,8 +16,9 @@
 //!
 //! The fixed-stress matrix of the "p" split is the Jacobian's pressure-pressure block plus an
 //! extra diagonal: its values are copied from the Jacobian's owned positions (a list of position
-//! pairs built once) before the stash of either matrix is processed, then its extra diagonal is
-//! added, again in the order of the `MatSetValues` path.
+//! pairs built once: with the pattern, [`csr::pressure_block`], or from both stored patterns after
+//! a first assembly through `MatSetValues`) before the stash of either matrix is processed, then
+//! its extra diagonal is added, again in the order of the `MatSetValues` path.
 //!
 //! As for COO ([`super::coo`]), every assembly hashes the index arguments of every sink call and
 //! counts the owned entries; a mismatch with the recorded pattern searches the positions again. An
@@ -305,19 +306,33 @@ impl DirectAssembly {
         )
         .map_err(|e| PetscError::new(&e))?;
         let lens = rec.csr.lens();
-        let sp_csr = match &sp {
+        let block = match &sp {
             Some(_) => {
                 let rows = (dofs.p_split_first(rank), dofs.p_split_first(rank + 1));
                 let p = csr::pressure_block(&rec.csr, range.0, dofs, rows)
                     .map_err(|e| PetscError::new(&format!("fixed-stress pattern: {e}")))?;
-                Some(p)
+                Some((p, rows.0))
             }
             None => None,
         };
-        jac.replace_storage(rec.csr)?;
-        if let (Some((sp, rows)), Some(p)) = (sp, sp_csr) {
-            sp.replace_storage(p)?;
-            self.fs = Some(fs_map(&jac.local_pattern()?, sp, rows, dofs)?);
+        jac.replace_storage(rec.csr, rec.spare)?;
+        if let (Some((sp, rows)), Some((p, first))) = (sp, block) {
+            let lens = p.csr.lens();
+            let diag = rows
+                .iter()
+                .map(|&r| {
+                    let i = (r as usize).wrapping_sub(first);
+                    p.diag.get(i).copied().ok_or_else(|| {
+                        PetscError::new(&format!("fixed-stress row {r} is not on this rank"))
+                    })
+                })
+                .collect::<petsc::Result<Vec<u32>>>()?;
+            sp.replace_storage(p.csr, Vec::new())?;
+            self.fs = Some(FsMap {
+                pairs: p.pairs,
+                diag,
+                lens,
+            });
         }
         self.slots = Some(Slots {
             hash: rec.hash,
