@@ -116,6 +116,29 @@ struct FillSink<'a> {
     overflow: bool,
 }
 
+impl<'a> FillSink<'a> {
+    /// For owned rows `lo..hi`, rows placed from `cursor` up to `end`.
+    fn new(
+        (lo, hi): (i32, i32),
+        (cursor, end): (&'a mut [u32], &'a [u32]),
+        entry: &'a mut [i32],
+        place: &'a mut Vec<u32>,
+        twin: &'a [bool],
+    ) -> FillSink<'a> {
+        FillSink {
+            lo,
+            hi,
+            hash: FNV_OFFSET,
+            cursor,
+            end,
+            entry,
+            place,
+            twin,
+            overflow: false,
+        }
+    }
+}
+
 impl MatSink for FillSink<'_> {
     fn add(&mut self, rows: &[i32], cols: &[i32], _vals: &[f64]) {
         self.hash = hash_call(self.hash, rows, cols);
@@ -273,17 +296,13 @@ pub fn record(
     });
     drop(received);
     let mut slot = Vec::with_capacity(total as usize);
-    let mut fill = FillSink {
-        lo: lo as i32,
-        hi: hi as i32,
-        hash: FNV_OFFSET,
-        cursor: &mut cursor,
-        end: &start[1..],
+    let mut fill = FillSink::new(
+        (lo as i32, hi as i32),
+        (&mut cursor, &start[1..]),
         entry,
-        place: &mut slot,
-        twin: &twin,
-        overflow: false,
-    };
+        &mut slot,
+        &twin,
+    );
     input.evaluate(&mut fill);
     let (hash, overflow) = (fill.hash, fill.overflow);
     // Every row filled exactly: the second evaluation made the calls the first one counted.
@@ -564,17 +583,13 @@ mod tests {
         assert_eq!(kept, [(2, vec![1, 0])]);
         let (mut cursor, end) = (vec![0u32, 2], [2u32, 3]);
         let (mut entry, mut place) = (vec![-9; 3], Vec::new());
-        let mut fill = FillSink {
-            lo: 0,
-            hi: 2,
-            hash: FNV_OFFSET,
-            cursor: &mut cursor,
-            end: &end,
-            entry: &mut entry,
-            place: &mut place,
-            twin: &[false; 2],
-            overflow: false,
-        };
+        let mut fill = FillSink::new(
+            (0, 2),
+            (&mut cursor, &end),
+            &mut entry,
+            &mut place,
+            &[false; 2],
+        );
         calls(&mut fill);
         assert!(!fill.overflow);
         // One call more than counted: flagged, nothing written past the row.
@@ -618,17 +633,13 @@ mod tests {
         }
         let mut cursor = start[..n].to_vec();
         let (mut entry, mut slot) = (vec![-9; start[n] as usize], Vec::new());
-        let mut fill = FillSink {
-            lo: 0,
-            hi: n as i32,
-            hash: FNV_OFFSET,
-            cursor: &mut cursor,
-            end: &start[1..],
-            entry: &mut entry,
-            place: &mut slot,
-            twin: &twin,
-            overflow: false,
-        };
+        let mut fill = FillSink::new(
+            (0, n as i32),
+            (&mut cursor, &start[1..]),
+            &mut entry,
+            &mut slot,
+            &twin,
+        );
         calls(&mut fill);
         assert!(!fill.overflow);
         assert_eq!(cursor, start[1..]);
@@ -695,17 +706,13 @@ mod tests {
     fn a_twin_without_its_row_before_is_a_changed_call() {
         let (mut cursor, end) = (vec![0u32, 1], [1u32, 2]);
         let (mut entry, mut place) = (vec![0; 2], Vec::new());
-        let mut fill = FillSink {
-            lo: 0,
-            hi: 2,
-            hash: FNV_OFFSET,
-            cursor: &mut cursor,
-            end: &end,
-            entry: &mut entry,
-            place: &mut place,
-            twin: &[false, true],
-            overflow: false,
-        };
+        let mut fill = FillSink::new(
+            (0, 2),
+            (&mut cursor, &end),
+            &mut entry,
+            &mut place,
+            &[false, true],
+        );
         fill.add(&[0, 1], &[0], &[0.0; 2]);
         assert!(!fill.overflow);
         fill.add(&[1], &[1], &[0.0]);
