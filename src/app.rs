@@ -1466,8 +1466,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         };
     // The first direct assembly creates the matrices on a pattern of its own
     // (`solver::direct`): they need no preallocation from the mesh graph then.
-    let direct = solver::first_assembly_makes_pattern(!nonlinear && !flow_on)
-        .map_err(|e| AppError::Run(e.to_string()))?;
+    let direct =
+        solver::first_assembly_makes_pattern().map_err(|e| AppError::Run(e.to_string()))?;
     let replaced = |kind: &str| direct && solver::coo::coo_supported(kind);
     let mut jac = Mat::new_square(world, "", nlocal, bs, |kind| {
         if replaced(kind) {

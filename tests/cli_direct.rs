@@ -128,8 +128,7 @@ fn direct_assembly_reproduces_the_set_values_runs_byte_for_byte() {
         ),
         ("cases/cubic-law-injection.toml", "cubic", &[]),
         ("cases/terzaghi.toml", "terz", &[]),
-        // Mechanics only: block size 2 and the rigid-body near null space on the new storage
-        // (`-fp_assembly_first_pattern`, below).
+        // Mechanics only: block size 2 and the rigid-body near null space on the new storage.
         ("cases/sneddon.toml", "sneddon", &[]),
     ];
     for ranks in [1, 2] {
@@ -144,14 +143,7 @@ fn direct_assembly_reproduces_the_set_values_runs_byte_for_byte() {
                 sets,
                 &["-fp_assembly_setvalues"],
             );
-            // A linear scene without flow makes its first assembly through `MatSetValues` by
-            // default (it assembles once); the pattern path is asked for here.
-            let first: &[&str] = if tag == "sneddon" {
-                &["-fp_assembly_first_pattern"]
-            } else {
-                &[]
-            };
-            let d = run_case(ranks, case, &format!("direct_{tag}_{ranks}"), sets, first);
+            let d = run_case(ranks, case, &format!("direct_{tag}_{ranks}"), sets, &[]);
             println!(
                 "{case} on {ranks} rank(s): FpJacobian, FpSlotSearch, MatSetPreallCOO, FpPattern \
                  = {:?} (MatSetValues), {:?} (direct); {} bytes of operators",
@@ -181,9 +173,17 @@ fn direct_assembly_reproduces_the_set_values_runs_byte_for_byte() {
             );
             assert_bitwise_same_run(&sv.0, &d.0, &format!("{case} on {ranks} rank(s)"));
             if tag == "sneddon" {
-                // By default: the first (here the only) assembly through `MatSetValues`.
-                let once = run_case(ranks, case, &format!("direct_{tag}_{ranks}_def"), sets, &[]);
-                assert_eq!(once.1, [sv.1[0], 0, 0, 0], "{case}: no pattern by default");
+                // The way before: the first (here the only) assembly through `MatSetValues` into
+                // the preallocation, the same operators as `-fp_assembly_setvalues`, bitwise.
+                let first = ["-fp_assembly_first_setvalues"];
+                let once = run_case(
+                    ranks,
+                    case,
+                    &format!("direct_{tag}_{ranks}_fsv"),
+                    sets,
+                    &first,
+                );
+                assert_eq!(once.1, [sv.1[0], 0, 0, 0], "{case}: no pattern");
                 assert!(
                     once.2 == sv.2,
                     "{case} on {ranks} rank(s): the operators differ"

@@ -418,10 +418,9 @@ impl Callbacks<'_> {
                 "-fp_assembly_coo_rebuild",
             )?)));
         }
-        let mechanics_once = self.linear && self.system.flow.is_none();
         Ok(Assembly::Direct(direct::DirectAssembly::new(
             Options::has("-fp_assembly_direct_search")?,
-            !first_assembly_makes_pattern(mechanics_once)?,
+            !first_assembly_makes_pattern()?,
         )?))
     }
 
@@ -583,13 +582,12 @@ impl SnesCallbacks for Callbacks<'_> {
 /// preallocation. It takes direct assembly (no `-fp_assembly_setvalues` or `-fp_assembly_coo`)
 /// and both matrices of an AIJ type (`-mat_type` and `-fs_mat_type` absent, `aij`, `seqaij` or
 /// `mpiaij`; [`Callbacks::choose_assembly`] decides from the types the matrices got, which these
-/// options give). `-fp_assembly_first_setvalues` says no, `-fp_assembly_first_pattern` yes, and
-/// by default it is yes except in a linear scene without flow (`mechanics_once`), whose Jacobian
-/// is assembled once: making the pattern, then the values (1.55 to 1.65 s at 1.1M triangles,
-/// docs/performance.md) costs more than `MatSetValues` into the mesh graph's exact
-/// preallocation (1.33 to 1.58 s, plus 0.37 to 0.40 s for the preallocation), while every later
-/// assembly and the position search pay it back in the other scenes.
-pub fn first_assembly_makes_pattern(mechanics_once: bool) -> petsc::Result<bool> {
+/// options give); `-fp_assembly_first_setvalues` says no. Also in a linear scene without flow,
+/// which assembles once (or once per step length): since the twin rows of [`csr`], making the
+/// pattern there costs less than `MatSetValues` into the mesh graph's exact preallocation plus
+/// that preallocation (`FpJacobian` plus set-up 1.79 to 1.99 s against 2.04 to 2.14 s at 1.1M
+/// triangles, docs/performance.md).
+pub fn first_assembly_makes_pattern() -> petsc::Result<bool> {
     for key in [
         "-fp_assembly_setvalues",
         "-fp_assembly_coo",
@@ -606,7 +604,7 @@ pub fn first_assembly_makes_pattern(mechanics_once: bool) -> petsc::Result<bool>
             }
         }
     }
-    Ok(!mechanics_once || Options::has("-fp_assembly_first_pattern")?)
+    Ok(true)
 }
 
 /// A PETSc option holding a number >= 0, `default` when absent; a bad value is an error naming
