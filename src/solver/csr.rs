@@ -368,11 +368,10 @@ fn split_rows(
             csr.off_cols.extend_from_within(o0 as usize..o1 as usize);
             csr.diag_ptr.push(csr.diag_cols.len() as i32);
             csr.off_ptr.push(csr.off_cols.len() as i32);
-            let (d, o) = (d1 - d0, o1 - o0);
+            let (d, o) = ((d1 - d0) as u32, (o1 - o0) as u32);
             let (before, here) = entry.split_at_mut(start[i] as usize);
             let lead = &before[start[i - 1] as usize..];
             let own = &mut here[..(start[i + 1] - start[i]) as usize];
-            let (d, o) = (d as u32, o as u32);
             for (e, &p) in own.iter_mut().zip(lead) {
                 let p = p as u32;
                 *e = (if p & OFF != 0 { p + o } else { p + d }) as i32;
@@ -601,28 +600,38 @@ mod tests {
     }
 
     /// Rows 0 to 3 of 6 (columns 4 and 5 in the off-diagonal block): rows 0 and 1 always side by
-    /// side; row 1 once followed by row 2, row 2 and 3 once together but row 3 once alone.
-    fn calls_with_twins(sink: &mut dyn MatSink) {
+    /// side, row 1 once followed by row 2; rows 2 and 3 once together, row 3 once alone.
+    fn four_calls(sink: &mut dyn MatSink) {
         sink.add(&[0, 1], &[1, 5, 0], &[0.0; 6]);
         sink.add(&[2, 3], &[2, -1, 3], &[0.0; 6]);
         sink.add(&[0, 1, 2], &[0, 2, 4], &[0.0; 9]);
         sink.add(&[3], &[3, 5], &[0.0; 2]);
+    }
+
+    /// [`four_calls`] and one that has row 1 before row 0.
+    fn five_calls(sink: &mut dyn MatSink) {
+        four_calls(sink);
         sink.add(&[1, 0], &[0], &[0.0; 2]);
+    }
+
+    /// The count pass of `calls` on rows 0 to 3: entries per row (at `i + 1`) and flags.
+    fn count_four_rows(calls: fn(&mut dyn MatSink)) -> (Vec<u32>, Vec<u8>) {
+        let (mut count, mut alone) = (vec![0u32; 5], vec![0u8; 4]);
+        calls(&mut CountSink {
+            lo: 0,
+            hi: 4,
+            count: &mut count,
+            alone: &mut alone,
+            remote: &mut Remote::default(),
+        });
+        (count, alone)
     }
 
     /// The pattern and positions of `calls` on rows 0 to 3 of 6 (one rank) as [`record`] makes
     /// them, the rows paired or (`pair` false) not.
     fn one_rank_pattern(calls: fn(&mut dyn MatSink), pair: bool) -> (SplitCsr, Vec<u32>) {
         let n = 4;
-        let (mut start, mut alone) = (vec![0u32; n + 1], vec![0u8; n]);
-        let mut remote = Remote::default();
-        calls(&mut CountSink {
-            lo: 0,
-            hi: n as i32,
-            count: &mut start,
-            alone: &mut alone,
-            remote: &mut remote,
-        });
+        let (mut start, alone) = count_four_rows(calls);
         let twin = if pair {
             twin_rows(&alone)
         } else {
@@ -654,35 +663,15 @@ mod tests {
     /// by one, the twin's taken from row 0 with its shift in both blocks.
     #[test]
     fn twin_rows_take_the_pattern_and_positions_of_the_row_before() {
-        let mut alone = vec![0u8; 4];
-        calls_with_twins(&mut CountSink {
-            lo: 0,
-            hi: 4,
-            count: &mut [0; 5],
-            alone: &mut alone,
-            remote: &mut Remote::default(),
-        });
+        let (_, alone) = count_four_rows(five_calls);
         // Row 0: first in three calls, last in one; row 1: last in one, before 0 in one; row 2:
         // first of one call and last of another; row 3: last of one, alone in one.
         assert_eq!(alone, [NOT_PRECEDED | NOT_FOLLOWED; 4]);
         assert_eq!(twin_rows(&alone), [false; 4]);
-        let four = |sink: &mut dyn MatSink| {
-            sink.add(&[0, 1], &[1, 5, 0], &[0.0; 6]);
-            sink.add(&[2, 3], &[2, -1, 3], &[0.0; 6]);
-            sink.add(&[0, 1, 2], &[0, 2, 4], &[0.0; 9]);
-            sink.add(&[3], &[3, 5], &[0.0; 2]);
-        };
-        let mut alone = vec![0u8; 4];
-        four(&mut CountSink {
-            lo: 0,
-            hi: 4,
-            count: &mut [0; 5],
-            alone: &mut alone,
-            remote: &mut Remote::default(),
-        });
+        let (_, alone) = count_four_rows(four_calls);
         assert_eq!(twin_rows(&alone), [false, true, false, false]);
-        let (paired, slot_paired) = one_rank_pattern(four, true);
-        let (single, slot_single) = one_rank_pattern(four, false);
+        let (paired, slot_paired) = one_rank_pattern(four_calls, true);
+        let (single, slot_single) = one_rank_pattern(four_calls, false);
         assert_eq!(paired.diag_ptr, single.diag_ptr);
         assert_eq!(paired.diag_cols, single.diag_cols);
         assert_eq!(paired.off_ptr, single.off_ptr);
@@ -696,8 +685,8 @@ mod tests {
         // off-diagonal entries.
         assert_eq!(slot_paired[..6], [1, nd + 1, 0, 4, nd + 3, 3]);
         // The same on a call list whose pairs break: nothing pairs, the pattern is the same.
-        let (broken, _) = one_rank_pattern(calls_with_twins, true);
-        let (plain, _) = one_rank_pattern(calls_with_twins, false);
+        let (broken, _) = one_rank_pattern(five_calls, true);
+        let (plain, _) = one_rank_pattern(five_calls, false);
         assert_eq!(broken.diag_cols, plain.diag_cols);
     }
 
