@@ -1222,6 +1222,27 @@ fn default_recipe(mech: bool, flow: bool, fracture_sa: bool) -> &'static str {
     }
 }
 
+/// Option that keeps the preconditioner of the "u" split once it is set up.
+pub const KEEP_U_PC: &str = "-fieldsplit_u_ksp_reuse_preconditioner";
+
+/// In a linear coupled scene (`linear_coupled`) solved by a field split, the "u" split's
+/// preconditioner is set up once for the run ([`KEEP_U_PC`] as a default; `KEEP_U_PC 0` sets it
+/// up again with every Jacobian). Its matrix, the u-u block, is the same at every step length:
+/// only the flow rows depend on dt (backward Euler on the mass balance, quasi-static mechanics;
+/// `system::tests::displacement_rows_do_not_depend_on_the_step`). A step-length change then
+/// rebuilds the pressure side alone (the fixed-stress matrix and its AMG), not the aggregation
+/// or AMG hierarchy of the displacements (docs/performance.md, "The displacement
+/// preconditioner kept across step lengths").
+fn keep_u_preconditioner(linear_coupled: bool) -> Result<(), String> {
+    let fieldsplit = Options::get_string("-pc_type")
+        .map_err(|e| e.to_string())?
+        .is_some_and(|t| t == "fieldsplit");
+    if linear_coupled && fieldsplit {
+        Options::set_default(KEEP_U_PC, "1").map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 /// A barrier at which the ranks that arrive early sleep between polls instead of spinning in MPI
 /// (Open MPI busy-waits in a blocking call). On 2 ranks and 2 cores, rank 1 waiting for rank 0's
 /// METIS partition would otherwise keep the core that rank 0's METIS thread and scene need.
@@ -1443,6 +1464,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     let frame_band = solver::frame::configure(mech_on && flow_on && system.fmech.is_some())
         .map_err(AppError::Input)?;
     solver::apply_recipe(recipe).map_err(AppError::Run)?;
+    keep_u_preconditioner(mech_on && flow_on && !nonlinear).map_err(AppError::Run)?;
     let (lo, hi) = dofs.range(rank);
     let nlocal = hi - lo;
     let bs = if mech_on && !flow_on { 2 } else { 1 };

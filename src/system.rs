@@ -1662,6 +1662,44 @@ mod tests {
         (mesh, part, dofs)
     }
 
+    /// The rows of the displacements (u-u and u-p blocks) are the same at every step length, the
+    /// undrained step (dt = 0) included: only flow rows depend on dt. A linear coupled run keeps
+    /// its "u" preconditioner across step lengths on this (`app::keep_u_preconditioner`).
+    #[test]
+    fn displacement_rows_do_not_depend_on_the_step() {
+        let (mesh, part, dofs) = coupled_on_one_rank();
+        let sys = system(&mesh, &dofs, &part, true, true);
+        let n = dofs.global_size();
+        let m = sys.layout.global.len();
+        let x: Vec<f64> = (0..m).map(|i| 1e-3 * (i as f64 - 4.0)).collect();
+        let p0 = dofs.p_range(0).0;
+        assert!(p0 > 0 && p0 < n);
+        let u_rows = |dt: f64| {
+            let mut j = DenseSink::new_matrix(n);
+            sys.jacobian(&x, StepInfo { dt, time: 1.0 + dt }, &mut j);
+            j.data[..p0 * n].to_vec()
+        };
+        let (a, p_rows_differ) = (u_rows(0.0), {
+            let mut j0 = DenseSink::new_matrix(n);
+            let mut j1 = DenseSink::new_matrix(n);
+            sys.jacobian(&x, StepInfo { dt: 0.0, time: 1.0 }, &mut j0);
+            sys.jacobian(
+                &x,
+                StepInfo {
+                    dt: 10.0,
+                    time: 11.0,
+                },
+                &mut j1,
+            );
+            j0.data[p0 * n..] != j1.data[p0 * n..]
+        });
+        assert!(a.iter().any(|&v| v != 0.0));
+        assert!(p_rows_differ, "the flow rows do depend on dt");
+        for dt in [10.0, 1e6] {
+            assert_eq!(u_rows(dt), a, "u rows at dt = {dt} against dt = 0");
+        }
+    }
+
     /// The residual is affine in x (linear physics): R(2x) - R(x) = R(x) - R(0).
     #[test]
     fn residual_is_affine_for_linear_physics() {

@@ -132,3 +132,83 @@ fn outputs_only_when_asked() {
         ]
     );
 }
+
+/// Every `.vtu` and `.csv` file below `dir` (recursively), as (path relative to `dir`, bytes).
+fn result_files(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut todo = vec![dir.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+            } else if matches!(p.extension().and_then(|x| x.to_str()), Some("vtu" | "csv")) {
+                let bytes = std::fs::read(&p).unwrap();
+                out.push((p.strip_prefix(dir).unwrap().to_path_buf(), bytes));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// A linear coupled scene whose step grows (five step lengths after the undrained step)
+/// re-assembles at each new length,
+/// but sets up the preconditioner of the displacements once: its matrix, the u-u block, does not
+/// depend on the step (`system::tests::displacement_rows_do_not_depend_on_the_step`). Proven by
+/// the Galerkin products of the fracture-aware aggregation (`MatPtAPNumeric`, one per coarse level
+/// and set-up), fewer `PCSetUp`, and the same iterations and results, byte for byte, as with the
+/// preconditioner set up again every time (`-fieldsplit_u_ksp_reuse_preconditioner 0`), on 1 and
+/// 2 ranks.
+#[test]
+fn a_linear_coupled_scene_sets_up_its_displacement_preconditioner_once() {
+    let events = ["FpJacobian", "MatPtAPNumeric", "PCSetUp"];
+    let sets = ["time.end=1000", "time.output_times=[1000.0]"];
+    for ranks in [1, 2] {
+        let run_case = |name: &str, options: &[&str]| {
+            let out = out_dir(&format!("skip_keep_u_{ranks}_{name}"));
+            let (s, c) = run_with_events(
+                ranks,
+                "cases/four-fractures-conductive.toml",
+                &out,
+                &sets,
+                options,
+                &events,
+            );
+            (s, c, result_files(&out))
+        };
+        let (s_keep, keep, files_keep) = run_case("kept", &[]);
+        let (s_again, again, files_again) =
+            run_case("again", &["-fieldsplit_u_ksp_reuse_preconditioner", "0"]);
+        // One assembly per step length, the undrained initial step (dt = 0) included.
+        let lengths = num(&s_keep, &["jacobian_assemblies"]) as usize;
+        let dts: Vec<f64> = s_keep["dt_history"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        println!(
+            "{ranks} rank(s), steps {dts:?} after the undrained one: FpJacobian, MatPtAPNumeric, PCSetUp kept {keep:?}, set up again {again:?}"
+        );
+        assert!(
+            dts.windows(2).filter(|w| w[0] != w[1]).count() >= 2,
+            "the scene must change its step length"
+        );
+        assert_eq!(keep[0], lengths);
+        assert_eq!(again[0], lengths);
+        assert!(keep[1] > 0, "fracture-aware aggregation on u");
+        assert_eq!(
+            keep[1] * lengths,
+            again[1],
+            "one set-up of u against one per length"
+        );
+        assert!(keep[2] < again[2]);
+        assert_eq!(krylov_per_step(&s_keep), krylov_per_step(&s_again));
+        assert!(!files_keep.is_empty());
+        assert!(
+            files_keep == files_again,
+            "results differ with the u preconditioner kept"
+        );
+    }
+}

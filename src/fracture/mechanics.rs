@@ -422,10 +422,17 @@ steps = 1
         }
         println!("{contact} face ends in contact");
         assert!(contact > 0, "the state exercises the contact penalty");
+        let mut u_rows = Vec::new();
         for dt in [0.0, 100.0] {
             let step = StepInfo { dt, time: dt };
             let mut jac = DenseSink::new_matrix(n);
             sys.jacobian(&x0, step, &mut jac);
+            u_rows.push(
+                (0..n)
+                    .filter(|&r| field(r) == 0)
+                    .flat_map(|r| jac.data[r * n..(r + 1) * n].to_vec())
+                    .collect::<Vec<f64>>(),
+            );
             let res = |x: &[f64]| {
                 let mut r = DenseSink::new_vector(n);
                 sys.residual(x, &xold, step, &mut r).unwrap();
@@ -482,5 +489,9 @@ steps = 1
                 }
             }
         }
+        // The displacement rows do not depend on the step length (only flow rows do), contact and
+        // fracture pressure on the faces included: what keeping the "u" preconditioner across
+        // step lengths relies on (`app::keep_u_preconditioner`).
+        assert_eq!(u_rows[0], u_rows[1], "u rows at dt = 0 and dt = 100");
     }
 }
