@@ -152,63 +152,90 @@ fn result_files(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
     out
 }
 
-/// A linear coupled scene whose step grows (five step lengths after the undrained step)
-/// re-assembles at each new length,
-/// but sets up the preconditioner of the displacements once: its matrix, the u-u block, does not
-/// depend on the step (`system::tests::displacement_rows_do_not_depend_on_the_step`). Proven by
-/// the Galerkin products of the fracture-aware aggregation (`MatPtAPNumeric`, one per coarse level
-/// and set-up), fewer `PCSetUp`, and the same iterations and results, byte for byte, as with the
-/// preconditioner set up again every time (`-fieldsplit_u_ksp_reuse_preconditioner 0`), on 1 and
-/// 2 ranks.
+/// A coupled scene without contact re-assembles at each new step length (linear) or Newton
+/// iteration (cubic law), but sets up the preconditioner of the displacements once: its matrix,
+/// the u-u block, depends neither on the step nor on the state
+/// (`system::tests::displacement_rows_do_not_depend_on_the_step`,
+/// `fracture::mechanics::tests::displacement_block_depends_on_the_state_only_through_contact`).
+/// Proven by the Galerkin products of the fracture-aware aggregation (`MatPtAPNumeric`, one per
+/// coarse level and set-up), fewer `PCSetUp`, and the same iterations and results, byte for byte,
+/// as with the preconditioner set up again with every Jacobian
+/// (`-fieldsplit_u_ksp_reuse_preconditioner 0`), on 1 and 2 ranks.
 #[test]
-fn a_linear_coupled_scene_sets_up_its_displacement_preconditioner_once() {
+fn a_coupled_scene_without_contact_sets_up_its_displacement_preconditioner_once() {
     let events = ["FpJacobian", "MatPtAPNumeric", "PCSetUp"];
-    let sets = ["time.end=1000", "time.output_times=[1000.0]"];
-    for ranks in [1, 2] {
-        let run_case = |name: &str, options: &[&str]| {
-            let out = out_dir(&format!("skip_keep_u_{ranks}_{name}"));
-            let (s, c) = run_with_events(
-                ranks,
-                "cases/four-fractures-conductive.toml",
-                &out,
-                &sets,
-                options,
-                &events,
+    let scenes: [(&str, &[&str]); 2] = [
+        // Linear; five step lengths after the undrained step.
+        (
+            "four-fractures-conductive",
+            &["time.end=1000", "time.output_times=[1000.0]"],
+        ),
+        // Cubic law: Newton, several iterations per step.
+        (
+            "cubic-law-injection",
+            &["time.end=1000", "time.output_times=[1000.0]"],
+        ),
+    ];
+    for (name, sets) in scenes {
+        for ranks in [1, 2] {
+            let run_case = |label: &str, options: &[&str]| {
+                let out = out_dir(&format!("skip_keep_u_{name}_{ranks}_{label}"));
+                let case = format!("cases/{name}.toml");
+                let (s, c) = run_with_events(ranks, &case, &out, sets, options, &events);
+                (s, c, result_files(&out))
+            };
+            let (s_keep, keep, files_keep) = run_case("kept", &[]);
+            let (s_again, again, files_again) =
+                run_case("again", &["-fieldsplit_u_ksp_reuse_preconditioner", "0"]);
+            let assemblies = num(&s_keep, &["jacobian_assemblies"]) as usize;
+            let dts: Vec<f64> = s_keep["dt_history"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            println!(
+                "{name}, {ranks} rank(s), steps {dts:?} after the undrained one, {assemblies} assemblies: FpJacobian, MatPtAPNumeric, PCSetUp kept {keep:?}, set up again {again:?}"
             );
-            (s, c, result_files(&out))
-        };
-        let (s_keep, keep, files_keep) = run_case("kept", &[]);
-        let (s_again, again, files_again) =
-            run_case("again", &["-fieldsplit_u_ksp_reuse_preconditioner", "0"]);
-        // One assembly per step length, the undrained initial step (dt = 0) included.
-        let lengths = num(&s_keep, &["jacobian_assemblies"]) as usize;
-        let dts: Vec<f64> = s_keep["dt_history"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect();
-        println!(
-            "{ranks} rank(s), steps {dts:?} after the undrained one: FpJacobian, MatPtAPNumeric, PCSetUp kept {keep:?}, set up again {again:?}"
-        );
-        assert!(
-            dts.windows(2).filter(|w| w[0] != w[1]).count() >= 2,
-            "the scene must change its step length"
-        );
-        assert_eq!(keep[0], lengths);
-        assert_eq!(again[0], lengths);
-        assert!(keep[1] > 0, "fracture-aware aggregation on u");
-        assert_eq!(
-            keep[1] * lengths,
-            again[1],
-            "one set-up of u against one per length"
-        );
-        assert!(keep[2] < again[2]);
-        assert_eq!(krylov_per_step(&s_keep), krylov_per_step(&s_again));
-        assert!(!files_keep.is_empty());
-        assert!(
-            files_keep == files_again,
-            "results differ with the u preconditioner kept"
-        );
+            assert!(assemblies >= 3, "several Jacobians");
+            assert_eq!(keep[0], assemblies);
+            assert_eq!(again[0], assemblies);
+            assert!(keep[1] > 0, "fracture-aware aggregation on u");
+            assert_eq!(
+                keep[1] * assemblies,
+                again[1],
+                "one set-up of u against one per Jacobian"
+            );
+            assert!(keep[2] < again[2]);
+            assert_eq!(krylov_per_step(&s_keep), krylov_per_step(&s_again));
+            assert!(!files_keep.is_empty());
+            assert!(
+                files_keep == files_again,
+                "{name}: results differ with the u preconditioner kept"
+            );
+        }
     }
+}
+
+/// With contact the u-u block follows the state, so the displacement preconditioner is set up
+/// with every Jacobian: the default above is not applied (nor listed among the options).
+#[test]
+fn a_scene_with_contact_sets_up_its_displacement_preconditioner_every_time() {
+    let out = out_dir("skip_keep_u_contact");
+    let o = run(
+        1,
+        &repo().join("cases/stress/contact-compressed.toml"),
+        &out,
+        &["-log_view"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let c = log_view_counts(&text, &["FpJacobian", "MatPtAPNumeric"]);
+    println!("contact-compressed: FpJacobian, MatPtAPNumeric = {c:?}");
+    assert!(c[0] > 1, "Newton iterations");
+    assert!(
+        c[1] >= c[0] && c[1] % c[0] == 0,
+        "a set-up per Jacobian: {c:?}"
+    );
+    assert!(!text.contains("-fieldsplit_u_ksp_reuse_preconditioner"));
 }

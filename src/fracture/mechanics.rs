@@ -313,13 +313,19 @@ steps = 1
         }
     }
 
-    /// The full coupled Jacobian (u, p, pf blocks) with the cubic law and contact against central
-    /// finite differences of the residual, each entry relative to the largest entry of its row
-    /// within its block.
-    #[test]
-    #[allow(clippy::needless_range_loop)]
-    fn coupled_fracture_jacobian_matches_finite_differences() {
-        let case = crate::case::from_str(CASE, "fd.toml", &[]).expect("case");
+    /// A coupled fractured scene (case text `text`) on one rank: the split mesh, its DOFs, the
+    /// numbers of cells and fracture cells, and the physics that [`System`] takes over.
+    struct OneRank {
+        mesh: Mesh,
+        dofs: DofMap,
+        cells: usize,
+        faces: usize,
+    }
+
+    type Physics = (MechanicsData, FlowData, FractureMechanics);
+
+    fn one_rank(text: &str) -> (OneRank, Physics) {
+        let case = crate::case::from_str(text, "fd.toml", &[]).expect("case");
         let mesh = crate::app::build_mesh(&case).expect("mesh");
         let scene = crate::scene::build(&case, &mesh).expect("scene");
         let (mut mech, flow, mut plates) = (scene.mech.unwrap(), scene.flow, scene.plates);
@@ -340,15 +346,79 @@ steps = 1
             &[],
             &vec![0; nf],
         );
-        let sys = System::with_fracture_mechanics(
-            &split.mesh,
-            &dofs,
+        let s = OneRank {
+            mesh: split.mesh,
+            dofs,
+            cells: nc,
+            faces: nf,
+        };
+        (s, (mech, flow, split.faces))
+    }
+
+    fn system(s: &OneRank, (mech, flow, faces): Physics) -> System<'_> {
+        let part = Partition::from_cell_owner(&s.mesh, 1, vec![0; s.cells]);
+        System::with_fracture_mechanics(
+            &s.mesh,
+            &s.dofs,
             &part,
             0,
             Some(mech),
             Some(flow),
-            Some(split.faces),
-        );
+            Some(faces),
+        )
+    }
+
+    /// Without contact the u-u block of the Jacobian is the same in every state and at every step
+    /// length (the cubic law and the face pressure enter the flow rows and the u-pf block only), so a
+    /// coupled scene without contact keeps its "u" preconditioner for the run, Newton iterations
+    /// included (`app::keep_u_preconditioner`). With contact it changes with the state.
+    #[test]
+    fn displacement_block_depends_on_the_state_only_through_contact() {
+        let uu_block = |text: &str| {
+            let (scene, physics) = one_rank(text);
+            let sys = system(&scene, physics);
+            let n = scene.dofs.global_size();
+            let nu = scene.dofs.field_counts().0;
+            let slots = sys.layout.global.clone();
+            // Displacements of the size of the aperture (some faces in contact), then none.
+            let state = |amp: f64| -> Vec<f64> {
+                (0..slots.len())
+                    .map(|i| {
+                        let r = ((i as f64 * 12.9898).sin() * 43758.5453).fract();
+                        if (slots[i] as usize) < nu {
+                            amp * r
+                        } else {
+                            1.0e5 + 3e2 * r
+                        }
+                    })
+                    .collect()
+            };
+            [(3e-4, 0.0), (0.0, 100.0)].map(|(amp, dt)| {
+                let mut jac = DenseSink::new_matrix(n);
+                sys.jacobian(&state(amp), StepInfo { dt, time: dt }, &mut jac);
+                (0..nu)
+                    .flat_map(|r| jac.data[r * n..r * n + nu].to_vec())
+                    .collect::<Vec<f64>>()
+            })
+        };
+        let without = CASE.replace("contact_stiffness = 1.0e12\n", "");
+        assert_ne!(without, CASE);
+        let [a, b] = uu_block(&without);
+        assert!(a.iter().any(|&v| v != 0.0));
+        assert_eq!(a, b, "u-u block without contact");
+        let [a, b] = uu_block(CASE);
+        assert_ne!(a, b, "with contact the u-u block follows the state");
+    }
+
+    /// The full coupled Jacobian (u, p, pf blocks) with the cubic law and contact against central
+    /// finite differences of the residual, each entry relative to the largest entry of its row
+    /// within its block.
+    #[test]
+    #[allow(clippy::needless_range_loop)]
+    fn coupled_fracture_jacobian_matches_finite_differences() {
+        let (scene, physics) = one_rank(CASE);
+        let sys = system(&scene, physics);
+        let (dofs, split_mesh, nc, nf) = (&scene.dofs, &scene.mesh, scene.cells, scene.faces);
         let n = dofs.global_size();
         let (nu, np) = dofs.field_counts();
         let field = |g: usize| {
@@ -398,7 +468,7 @@ steps = 1
             .collect();
         let dir = sys.mech.as_ref().unwrap().dirichlet.clone();
         let mut is_dir = vec![false; n];
-        for v in 0..split.mesh.num_nodes() as u32 {
+        for v in 0..split_mesh.num_nodes() as u32 {
             for c in 0..2 {
                 if dir[2 * v as usize + c].is_some() {
                     is_dir[dofs.u(v, c) as usize] = true;
