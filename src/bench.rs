@@ -834,10 +834,11 @@ const PROBE_COLUMNS: [&str; 6] = [
 ];
 
 /// CSV columns of the derived [`Metrics`], after the bandwidth that applies to the point.
-const METRIC_COLUMNS: [&str; 9] = [
+const METRIC_COLUMNS: [&str; 10] = [
     "triad_gbs",
     "krylov_per_newton_max",
     "assembly_cells_per_s_per_core",
+    "values_cells_per_s_per_core",
     "rss_mb_per_mdof",
     "iteration_bytes",
     "bound_s",
@@ -955,6 +956,7 @@ fn write_table(
             for v in [
                 m.krylov_per_newton_max,
                 m.assembly_cells_per_s_per_core,
+                m.values_cells_per_s_per_core,
                 m.rss_mb_per_mdof,
                 m.iteration_bytes,
                 m.bound_s,

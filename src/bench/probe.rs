@@ -7,12 +7,13 @@ use std::hint::black_box;
 use std::time::Instant;
 
 /// PETSc `-log_view` events the bench reads (count and max time over ranks, summed over stages).
-pub const EVENTS: [&str; 6] = [
+pub const EVENTS: [&str; 7] = [
     "MatMult",
     "PCSetUp",
     "PCApply",
     "KSPSolve",
     "FpJacobian",
+    "FpPattern",
     "FpResidual",
 ];
 
@@ -217,6 +218,9 @@ pub struct Metrics {
     pub krylov_per_newton_max: Option<f64>,
     /// Triangles per second per core of one Jacobian assembly (`FpJacobian`, max over ranks).
     pub assembly_cells_per_s_per_core: Option<f64>,
+    /// The same without the first assembly's pattern (`FpJacobian` less `FpPattern`, per
+    /// assembly): the rate of assembling values into a known pattern. `None` without `FpPattern`.
+    pub values_cells_per_s_per_core: Option<f64>,
     /// Peak resident set of the largest process per million DOFs (MB).
     pub rss_mb_per_mdof: Option<f64>,
     /// Bytes of one Krylov iteration ([`Probe::iteration_bytes`]).
@@ -265,6 +269,14 @@ impl Metrics {
             let per_assembly = t / n as f64;
             m.assembly_cells_per_s_per_core =
                 Some(s.mesh.cells as f64 / ranks as f64 / per_assembly);
+            if let Some((_, tp)) = probe
+                .event("FpPattern")
+                .filter(|(np, tp)| *np > 0 && t > *tp)
+            {
+                let per_values = (t - tp) / n as f64;
+                m.values_cells_per_s_per_core =
+                    Some(s.mesh.cells as f64 / ranks as f64 / per_values);
+            }
         }
         let dofs: u64 = s.dofs.values().sum();
         if let Some(kb) = peak_rss_kb.filter(|_| dofs > 0) {
@@ -338,6 +350,33 @@ MatMult                2 1.0 1.0e-02 1.0 3.83e+07 1.0 0.0e+00 0.0e+00 0.0e+00  3
         let it = p.iteration_bytes().unwrap();
         let expect = aij + (5.03976 + 2.519946) * (12.0 * 121820.0 + 4.0 * 9322.0) + 80.0 * 9322.0;
         assert!((it - expect).abs() < 1e-6 * expect, "{it} {expect}");
+    }
+
+    /// The assembly rate per `FpJacobian` call, and without the first call's `FpPattern`.
+    #[test]
+    fn assembly_rates_with_and_without_the_pattern() {
+        let log = "Event                Count      Time (sec)\n\
+                   FpJacobian             3 1.0 4.0000e+00 1.0 0.0e+00 0.0 0.0e+00 0.0e+00 0.0e+00  5  0\n\
+                   FpPattern              1 1.0 2.5000e+00 1.0 0.0e+00 0.0 0.0e+00 0.0e+00 0.0e+00  3  0\n";
+        let mut s = crate::output::summary::Summary {
+            ranks: 2,
+            ..Default::default()
+        };
+        s.mesh.cells = 1_000_000;
+        let m = Metrics::of(&s, &Probe::parse(log), None, None);
+        let close = |a: Option<f64>, b: f64| (a.unwrap() - b).abs() < 1e-9 * b;
+        assert!(close(
+            m.assembly_cells_per_s_per_core,
+            1e6 / 2.0 / (4.0 / 3.0)
+        ));
+        assert!(close(
+            m.values_cells_per_s_per_core,
+            1e6 / 2.0 / (1.5 / 3.0)
+        ));
+        let without = Probe::parse(&log.replace("FpPattern", "FpOther"));
+        let m = Metrics::of(&s, &without, None, None);
+        assert!(m.assembly_cells_per_s_per_core.is_some());
+        assert_eq!(m.values_cells_per_s_per_core, None);
     }
 
     #[test]

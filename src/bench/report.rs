@@ -385,7 +385,8 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
             m,
             "Solver figures, from `-log_view` (events summed over stages, max over ranks), \
              `-mat_view ::ascii_info` (the largest matrix) and hypre's `print_statistics` (the \
-             first hierarchy). Assembly: triangles / ranks / (FpJacobian time per assembly). Bytes \
+             first hierarchy). Assembly: triangles / ranks / (FpJacobian time per assembly); values \
+             only: the same without the first assembly's pattern (FpJacobian less FpPattern). Bytes \
              per Krylov iteration, a lower bound: the operator once (AIJ 12 B per non-zero + 4 B \
              per row; BAIJ 8 B per non-zero + 4 B per block), the V-cycle's smoother sweeps (cycle \
              complexity) and one residual per level (operator complexity) at 12 B per non-zero, \
@@ -398,10 +399,11 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
         let _ = writeln!(
             m,
             "| # | series | ranks | cells | matrix | non-zeros | AMG op./cycle complexity | \
-             assembly (M tri/s/core) | peak MB per M DOFs | MB per iteration | Krylov its | \
-             bound (s) | KSPSolve (s) | solve / bound | MatMult / bound |"
+             assembly (M tri/s/core) | values only (M tri/s/core) | peak MB per M DOFs | \
+             MB per iteration | Krylov its | bound (s) | KSPSolve (s) | solve / bound | \
+             MatMult / bound |"
         );
-        let _ = writeln!(m, "|{}", "---|".repeat(15));
+        let _ = writeln!(m, "|{}", "---|".repeat(16));
         for &k in &probed {
             let r = &run.results[k];
             let s = ok_summary(r).expect("probed points are ok");
@@ -424,6 +426,7 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
                 p.mat_nonzeros.map_or(String::new(), |n| n.to_string()),
                 cx,
                 opt(mt.assembly_cells_per_s_per_core.map(|x| x / 1e6), 2),
+                opt(mt.values_cells_per_s_per_core.map(|x| x / 1e6), 2),
                 opt(mt.rss_mb_per_mdof, 0),
                 opt(mt.iteration_bytes.map(|b| b / 1e6), 1),
                 s.krylov_iterations.to_string(),
@@ -532,8 +535,8 @@ pub fn small_png(src: &Path, dest: &Path) -> std::io::Result<()> {
 
 /// One row per series of the ladders that asked PETSc for `-log_view` (the scale study): the
 /// range of mesh sizes, the largest Krylov iterations per Newton step over it, and at its largest
-/// point the assembly rate, memory per million DOFs, solve over bound and the speed-up over the
-/// same point on 1 rank.
+/// point the assembly rates (per Jacobian and values only), memory per million DOFs, solve over
+/// bound and the speed-up over the same point on 1 rank.
 fn scale_summary(m: &mut String, runs: &[LadderRun]) {
     let mut rows = Vec::new();
     for run in runs {
@@ -567,6 +570,7 @@ fn scale_summary(m: &mut String, runs: &[LadderRun]) {
                 format!("{} .. {}", cells(first), cells(last)),
                 opt(kn_max, 1),
                 opt(big.assembly_cells_per_s_per_core.map(|x| x / 1e6), 2),
+                opt(big.values_cells_per_s_per_core.map(|x| x / 1e6), 2),
                 opt(big.rss_mb_per_mdof, 0),
                 opt(big.solve_over_bound, 1),
                 speed.unwrap_or_default(),
@@ -579,18 +583,20 @@ fn scale_summary(m: &mut String, runs: &[LadderRun]) {
     let _ = writeln!(
         m,
         "## Scale summary\n\nPer series of the scale ladders (those run with `-log_view`); the last \
-         four columns are at the series' largest mesh. Targets (issue 6): Krylov iterations per \
+         five columns are at the series' largest mesh. Targets (issue 6): Krylov iterations per \
          Newton step at most 25 and independent of the mesh from 10 thousand to 1 million \
-         triangles; assembly at least 1 million triangles per second per core; 2 ranks at least \
+         triangles; assembly at least 1 million triangles per second per core (per Jacobian, \
+         and without the first one's pattern: values only); 2 ranks at least \
          1.6 times faster than 1 rank. Details, and how each figure is computed, in the ladder \
          sections below.\n"
     );
     let _ = writeln!(
         m,
         "| ladder | series | ranks | triangles | Krylov/Newton (max) | assembly (M tri/s/core) \
-         | peak MB per M DOFs | solve / bandwidth bound | speed-up vs 1 rank (total / solver) |"
+         | values only (M tri/s/core) | peak MB per M DOFs | solve / bandwidth bound | speed-up \
+         vs 1 rank (total / solver) |"
     );
-    let _ = writeln!(m, "|{}", "---|".repeat(9));
+    let _ = writeln!(m, "|{}", "---|".repeat(10));
     for r in rows {
         let _ = writeln!(m, "| {} |", r.join(" | "));
     }

@@ -564,6 +564,8 @@ impl BlockArrays {
     /// The block's arrays, its values in `vals` (any contents: zeroed, sized to the block).
     fn new(ptr: Vec<Int>, cols: Vec<Int>, mut vals: Vec<f64>) -> Box<BlockArrays> {
         vals.clear();
+        vals.reserve_exact(cols.len());
+        super::prefault(&mut vals);
         vals.resize(cols.len(), 0.0);
         Box::new(BlockArrays { ptr, cols, vals })
     }

@@ -29,6 +29,16 @@ pub use vec::{IndexSet, Scatter, Vector};
 
 use std::ffi::CStr;
 
+/// Faults in the pages of `v`'s whole capacity for writing in one system call
+/// (`MADV_POPULATE_WRITE`) instead of one page fault per page at first touch. Best effort:
+/// false when the kernel cannot (before Linux 5.14); the contents are unchanged.
+pub fn prefault<T: Copy>(v: &mut Vec<T>) -> bool {
+    let bytes = v.capacity() * std::mem::size_of::<T>();
+    // SAFETY: the range is `v`'s own allocation (its capacity), writable; the shim advises only
+    // the pages wholly inside it, and MADV_POPULATE_WRITE changes none of their bytes.
+    unsafe { sys::fp_prefault(v.as_mut_ptr().cast(), bytes) == 0 }
+}
+
 /// PETSc's index type (32-bit in the builds we accept; checked in build.rs and at start-up).
 pub type Int = sys::PetscInt;
 

@@ -288,6 +288,7 @@ pub fn record(
     let mut cursor = start[..n].to_vec();
     // Entries in memory that the values of the diagonal block (no more than the entries) reuse.
     let mut spare = vec![0.0f64; (total as usize).div_ceil(2)];
+    crate::petsc::prefault(&mut spare);
     let entry = &mut bytemuck::cast_slice_mut::<f64, i32>(&mut spare)[..total as usize];
     for_each_flat_row(&received, lo as i32, |r, cs| {
         let c = &mut cursor[r];
@@ -296,6 +297,7 @@ pub fn record(
     });
     drop(received);
     let mut slot = Vec::with_capacity(total as usize);
+    crate::petsc::prefault(&mut slot);
     let mut fill = FillSink::new(
         (lo as i32, hi as i32),
         (&mut cursor, &start[1..]),

@@ -52,3 +52,20 @@ int fp_scalar_is_real_double(void)
 }
 
 int fp_int_size(void) { return (int)sizeof(PetscInt); }
+
+#include <errno.h>
+#include <stdint.h>
+#include <sys/mman.h>
+#include <unistd.h>
+#ifndef MADV_POPULATE_WRITE
+#define MADV_POPULATE_WRITE 23 /* Linux 5.14; older kernels answer EINVAL */
+#endif
+int fp_prefault(void *ptr, size_t len)
+{
+  uintptr_t page = (uintptr_t)sysconf(_SC_PAGESIZE);
+  /* Only the pages wholly inside the range: the ends stay to be touched as usual. */
+  uintptr_t a = ((uintptr_t)ptr + page - 1) & ~(page - 1);
+  uintptr_t e = ((uintptr_t)ptr + len) & ~(page - 1);
+  if (e <= a) return 0;
+  return madvise((void *)a, e - a, MADV_POPULATE_WRITE) == 0 ? 0 : errno;
+}

@@ -25,4 +25,7 @@ PetscErrorCode fp_frame_set_rotation(Mat R);
 /* PC type "fpsa" (sa_pc.c): registration, and the tentative prolongators it uses (n = 0 releases). */
 PetscErrorCode fp_sa_register(void);
 PetscErrorCode fp_sa_set_tentative(PetscInt n, Mat *T);
+/* Faults in the pages wholly inside [ptr, ptr + len) for writing in one system call (madvise
+ * MADV_POPULATE_WRITE), contents unchanged; 0 or the errno (EINVAL before Linux 5.14). */
+int fp_prefault(void *ptr, size_t len);
 #endif
