@@ -347,6 +347,14 @@ impl DirectAssembly {
     /// "p"-split row `rows[k]`. The matrices are created on the pattern of `input` at the first
     /// assembly (`DirectAssembly::create`); with `first_by_set_values` they must have been
     /// assembled before, with their final pattern. Collective over `world`.
+    /// Gives back the memory kept for later assemblies (the position of every entry, the buffers
+    /// of other ranks' rows) when the run assembles no more: a linear scene without flow, one
+    /// static step. An assembly after it would search the positions again (`FpSlotSearch`).
+    pub fn release_positions(&mut self) {
+        self.slots = None;
+        self.remote = Remote::default();
+    }
+
     pub fn assemble(
         &mut self,
         input: &JacobianInput,

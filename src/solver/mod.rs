@@ -566,6 +566,12 @@ impl SnesCallbacks for Callbacks<'_> {
             None => self.choose_assembly(jac).map_err(fatal)?,
         };
         let assembled = self.assemble_by(&mut assembly, &xl, info, jac);
+        if let (Assembly::Direct(d), true) =
+            (&mut assembly, self.linear && self.system.flow.is_none())
+        {
+            // A linear scene without flow is one static step: its Jacobian is not assembled again.
+            d.release_positions();
+        }
         self.assembly = Some(assembly);
         assembled.map_err(fatal)?;
         self.event_jacobian.end().map_err(fatal)?;
