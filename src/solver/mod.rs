@@ -97,6 +97,31 @@ impl VecSink for AbsSink<'_> {
     }
 }
 
+/// A [`VecSink`] that adds the entries of this rank's rows (from global row `lo`, as many as
+/// `data` holds) straight into the vector's local array, and keeps the other ranks' entries, in
+/// call order, for one `VecSetValues` afterwards; negative rows (Dirichlet) are dropped. The sums
+/// are those of `VecSetValues` of every call, in the same order, without its cost per call.
+struct LocalVecSink<'a> {
+    lo: i32,
+    data: &'a mut [f64],
+    remote: &'a mut Vec<(i32, f64)>,
+}
+
+impl VecSink for LocalVecSink<'_> {
+    fn add(&mut self, rows: &[i32], vals: &[f64]) {
+        for (&r, &v) in rows.iter().zip(vals) {
+            if r < 0 {
+                continue;
+            }
+            // Rows below `lo` wrap to large indices: outside `data` like those past its end.
+            match self.data.get_mut(r.wrapping_sub(self.lo) as u32 as usize) {
+                Some(x) => *x += v,
+                None => self.remote.push((r, v)),
+            }
+        }
+    }
+}
+
 /// Adds `|J_ij| |x_j|` of every Jacobian entry to row i of a vector: `(|J| |x|)_i`, the size of
 /// the change of residual i that a relative perturbation of the state by one unit round-off
 /// (times 1/eps) can cause. `x` is looked up by global column in the rank's local layout.
@@ -277,6 +302,8 @@ pub struct Callbacks<'a> {
     assembly: Option<Assembly>,
     /// Fixed-stress extra diagonal: "p"-split rows of the owned cells and their values.
     fs_diagonal: (Vec<i32>, Vec<f64>),
+    /// Residual entries of other ranks' rows (kept between calls for their memory).
+    remote_residual: Vec<(i32, f64)>,
 }
 
 /// What an assembly evaluates: the Jacobian of `system` at `x` for `step`, with a unit diagonal
@@ -380,6 +407,7 @@ impl<'a> Callbacks<'a> {
             schur_pre: None,
             assembly: None,
             fs_diagonal: (Vec::new(), Vec::new()),
+            remote_residual: Vec::new(),
         })
     }
 }
@@ -518,8 +546,16 @@ impl SnesCallbacks for Callbacks<'_> {
             )));
         }
         f.set_all(0.0).map_err(fatal)?;
+        let mut remote = std::mem::take(&mut self.remote_residual);
+        remote.clear();
         {
             let st = self.step.borrow();
+            let mut fv = f.view_mut().map_err(fatal)?;
+            let mut sink = LocalVecSink {
+                lo: self.first as i32,
+                data: &mut fv,
+                remote: &mut remote,
+            };
             self.system
                 .residual(
                     &xl,
@@ -528,10 +564,13 @@ impl SnesCallbacks for Callbacks<'_> {
                         dt: st.dt,
                         time: st.time,
                     },
-                    f,
+                    &mut sink,
                 )
                 .map_err(|e| CallbackError::Domain(e.0))?;
         }
+        let (rows, vals): (Vec<i32>, Vec<f64>) = remote.iter().copied().unzip();
+        f.set_values(&rows, &vals, true).map_err(fatal)?;
+        self.remote_residual = remote;
         f.assemble().map_err(fatal)?;
         {
             let xv = x.view().map_err(fatal)?;
@@ -659,4 +698,27 @@ pub fn option_switch(key: &str, default: bool, hint: &str) -> Result<bool, Strin
 pub fn apply_recipe(name: &str) -> Result<(), String> {
     let text = recipe(name).ok_or_else(|| format!("unknown solver recipe `{name}`"))?;
     Options::apply_defaults_text(text).map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Owned rows are summed in place in call order; rows of other ranks (below and above the
+    /// range) are kept in call order; negative (Dirichlet) rows are dropped.
+    #[test]
+    fn local_vec_sink_adds_owned_rows_and_keeps_the_others_in_order() {
+        let mut data = vec![0.0; 3];
+        let mut remote = Vec::new();
+        let mut sink = LocalVecSink {
+            lo: 10,
+            data: &mut data,
+            remote: &mut remote,
+        };
+        sink.add(&[10, 9, -1, 12], &[1.0, 2.0, 3.0, 4.0]);
+        sink.add(&[13, 12, 0], &[5.0, 0.5, 6.0]);
+        sink.add(&[11, 9], &[7.0, 8.0]);
+        assert_eq!(data, [1.0, 7.0, 4.5]);
+        assert_eq!(remote, [(9, 2.0), (13, 5.0), (0, 6.0), (9, 8.0)]);
+    }
 }
