@@ -607,26 +607,22 @@ impl<'a> System<'a> {
             };
             for (k, &c) in self.cells.iter().enumerate() {
                 let t = &self.mesh.triangles[c as usize];
-                let xc = self.mesh.cell_coords(c);
-                let ke = mechanics::element_stiffness(&xc, &m.d);
+                // One set of P1 gradients per cell for the stress, the body force and the Biot
+                // term (the Jacobian's `element_stiffness` and `biot_vector` compute the same).
+                let (area, g) = crate::geometry::p1_gradients(&self.mesh.cell_coords(c));
                 let ue = self.u_values(t, x);
+                let mut re = mechanics::element_internal_force(area, &g, &m.d, &ue);
                 let fe = match &m.body_force {
-                    BodyForce::Constant(f) => mechanics::element_body_force(&xc, *f),
+                    BodyForce::Constant(f) => mechanics::body_force_of_area(area, *f),
                     BodyForce::Field(_) => body[k],
                 };
-                let mut re = [0.0; 6];
-                for i in 0..6 {
-                    let mut s = -fe[i];
-                    for j in 0..6 {
-                        s += ke[(i, j)] * ue[j];
-                    }
-                    re[i] = s;
+                for (r, f) in re.iter_mut().zip(fe) {
+                    *r -= f;
                 }
                 if coupled {
-                    let dp = self.p_value(c, x) - p0;
-                    let bv = self.biot_vector(c);
-                    for i in 0..6 {
-                        re[i] -= b * dp * bv[i];
+                    let bdp = b * (self.p_value(c, x) - p0) * area;
+                    for (i, r) in re.iter_mut().enumerate() {
+                        *r -= bdp * g[i / 2][i % 2];
                     }
                 }
                 sink.add(&self.u_rows(t), &re);

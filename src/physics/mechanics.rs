@@ -66,10 +66,43 @@ pub fn element_stiffness(x: &[[f64; 2]; 3], d: &Matrix3<f64>) -> SMatrix<f64, 6,
     b.transpose() * d * b * area
 }
 
+/// Internal nodal forces `K_e u = area · Bᵀ (D (B u))` (N per m of thickness) of the nodal
+/// displacements `u` (m) on a triangle of `area` (m²) and P1 gradients `grads` (1/m, as
+/// `p1_gradients` gives them), through the strain and the stress instead of forming `K_e`:
+/// about a fifth of the operations. Equal to [`element_stiffness`] times `u` up to round-off.
+pub fn element_internal_force(
+    area: f64,
+    grads: &[[f64; 2]; 3],
+    d: &Matrix3<f64>,
+    u: &[f64; 6],
+) -> [f64; 6] {
+    let mut eps = [0.0; 3];
+    for (a, g) in grads.iter().enumerate() {
+        let (ux, uy) = (u[2 * a], u[2 * a + 1]);
+        eps[0] += g[0] * ux;
+        eps[1] += g[1] * uy;
+        eps[2] += g[1] * ux + g[0] * uy;
+    }
+    let mut sig = [0.0; 3];
+    for (i, s) in sig.iter_mut().enumerate() {
+        *s = area * (d[(i, 0)] * eps[0] + d[(i, 1)] * eps[1] + d[(i, 2)] * eps[2]);
+    }
+    let mut f = [0.0; 6];
+    for (a, g) in grads.iter().enumerate() {
+        f[2 * a] = g[0] * sig[0] + g[1] * sig[2];
+        f[2 * a + 1] = g[1] * sig[1] + g[0] * sig[2];
+    }
+    f
+}
+
 /// Consistent nodal forces (N per m of thickness) of a constant body force `f` (N/m³) on the
 /// triangle `x`: `area/3 · f` at each node, in DOF order. Exact.
 pub fn element_body_force(x: &[[f64; 2]; 3], f: [f64; 2]) -> [f64; 6] {
-    let (area, _) = p1_gradients(x);
+    body_force_of_area(p1_gradients(x).0, f)
+}
+
+/// [`element_body_force`] of a triangle of `area` (m²).
+pub fn body_force_of_area(area: f64, f: [f64; 2]) -> [f64; 6] {
     let w = area / 3.0;
     [w * f[0], w * f[1], w * f[0], w * f[1], w * f[0], w * f[1]]
 }
@@ -396,6 +429,42 @@ mod tests {
         let eb = b_matrix(&g) * nalgebra::SVector::<f64, 6>::from(u);
         for k in 0..3 {
             assert!((eb[k] - e[k]).abs() < 1e-13);
+        }
+    }
+
+    /// The internal forces through strain and stress are `K_e u` of the formed stiffness, for
+    /// several shapes, materials and displacements; a rigid mode gives none.
+    #[test]
+    fn internal_force_is_the_stiffness_times_the_displacements() {
+        let shapes = [
+            [[0.1, 0.2], [1.3, 0.1], [0.4, 0.9]],
+            [[0.0, 0.0], [1e-3, 0.0], [0.0, 2e-3]],
+            [[5.0, 5.0], [5.2, 5.01], [4.9, 5.3]],
+        ];
+        for x in shapes {
+            for (e, nu) in [(3.0e10, 0.25), (1.0e9, 0.499)] {
+                let d = plane_strain_d(e, nu);
+                let ke = element_stiffness(&x, &d);
+                let (area, g) = p1_gradients(&x);
+                let u = [1e-3, -2e-4, 3e-4, 5e-4, -7e-4, 1e-4];
+                let f = element_internal_force(area, &g, &d, &u);
+                let kf = ke * nalgebra::SVector::<f64, 6>::from(u);
+                let scale = kf.amax();
+                assert!(scale > 0.0);
+                for i in 0..6 {
+                    assert!(
+                        (f[i] - kf[i]).abs() < 1e-13 * scale,
+                        "{i}: {} {}",
+                        f[i],
+                        kf[i]
+                    );
+                }
+                for mode in rigid_body_modes(&x) {
+                    let m: [f64; 6] = mode.try_into().unwrap();
+                    let r = element_internal_force(area, &g, &d, &m);
+                    assert!(r.iter().all(|v| v.abs() < 1e-12 * e * area.sqrt()), "{r:?}");
+                }
+            }
         }
     }
 
