@@ -85,12 +85,7 @@ fn adaptive_steps_reassemble_only_when_the_step_changes() {
     );
     assert!(o.status.success());
     let s = summary(&out);
-    let dts: Vec<f64> = s["dt_history"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect();
+    let dts = numbers(&s, "dt_history");
     // Changes of the step length along the run (the first step counts as one).
     let changes = 1 + dts.windows(2).filter(|w| w[0] != w[1]).count();
     let c = log_view_counts(&String::from_utf8_lossy(&o.stdout), &["FpJacobian"]);
@@ -188,12 +183,7 @@ fn a_coupled_scene_without_contact_sets_up_its_displacement_preconditioner_once(
             let (s_again, again, files_again) =
                 run_case("again", &["-fieldsplit_u_ksp_reuse_preconditioner", "0"]);
             let assemblies = num(&s_keep, &["jacobian_assemblies"]) as usize;
-            let dts: Vec<f64> = s_keep["dt_history"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|x| x.as_f64().unwrap())
-                .collect();
+            let dts = numbers(&s_keep, "dt_history");
             println!(
                 "{name}, {ranks} rank(s), steps {dts:?} after the undrained one, {assemblies} assemblies: FpJacobian, MatPtAPNumeric, PCSetUp kept {keep:?}, set up again {again:?}"
             );

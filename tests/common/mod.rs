@@ -227,9 +227,14 @@ pub const CONVERGED_BALANCE: &[&str] = &[
 
 /// `krylov_per_step` of a summary.json.
 pub fn krylov_per_step(s: &serde_json::Value) -> Vec<f64> {
-    s["krylov_per_step"]
+    numbers(s, "krylov_per_step")
+}
+
+/// A list of numbers of a summary.json (`key`, e.g. `dt_history`).
+pub fn numbers(s: &serde_json::Value, key: &str) -> Vec<f64> {
+    s[key]
         .as_array()
-        .expect("krylov_per_step")
+        .expect(key)
         .iter()
         .map(|v| v.as_f64().expect("a number"))
         .collect()
