@@ -566,9 +566,9 @@ impl<'a> System<'a> {
         x[self.layout.cell_slot[c as usize] as usize]
     }
 
-    /// Gradient-of-shape-function vector `area * [dN_a/dx, dN_a/dy]` (the Biot coupling row of cell c).
-    fn biot_vector(&self, c: u32) -> [f64; 6] {
-        let (area, g) = crate::geometry::p1_gradients(&self.mesh.cell_coords(c));
+    /// Gradient-of-shape-function vector `area * [dN_a/dx, dN_a/dy]` (the Biot coupling row of a
+    /// cell) from the cell's area and P1 gradients.
+    fn biot_vector(area: f64, g: &[[f64; 2]; 3]) -> [f64; 6] {
         [
             area * g[0][0],
             area * g[0][1],
@@ -608,7 +608,7 @@ impl<'a> System<'a> {
             for (k, &c) in self.cells.iter().enumerate() {
                 let t = &self.mesh.triangles[c as usize];
                 // One set of P1 gradients per cell for the stress, the body force and the Biot
-                // term (the Jacobian's `element_stiffness` and `biot_vector` compute the same).
+                // term (as in the Jacobian).
                 let (area, g) = crate::geometry::p1_gradients(&self.mesh.cell_coords(c));
                 let ue = self.u_values(t, x);
                 let mut re = mechanics::element_internal_force(area, &g, &m.d, &ue);
@@ -784,18 +784,12 @@ impl<'a> System<'a> {
                 .unwrap_or(0.0);
             for &c in &self.cells {
                 let t = &self.mesh.triangles[c as usize];
-                let xc = self.mesh.cell_coords(c);
-                let ke = mechanics::element_stiffness(&xc, &m.d);
+                // One set of P1 gradients per cell for the stiffness and the Biot term.
+                let (area, g) = crate::geometry::p1_gradients(&self.mesh.cell_coords(c));
                 let rows = self.u_rows(t);
-                let mut vals = [0.0; 36];
-                for i in 0..6 {
-                    for j in 0..6 {
-                        vals[6 * i + j] = ke[(i, j)];
-                    }
-                }
-                sink.add(&rows, &rows, &vals);
+                sink.add(&rows, &rows, &mechanics::stiffness_entries(area, &g, &m.d));
                 if coupled {
-                    let bv = self.biot_vector(c);
+                    let bv = Self::biot_vector(area, &g);
                     let pc = [self.dofs.p(c)];
                     // dR_u/dp = -b area gradN (-L^T); dR_p/du = b area gradN (L).
                     sink.add(&rows, &pc, &bv.map(|v| -b * v));

@@ -62,8 +62,31 @@ pub fn b_matrix(grads: &[[f64; 2]; 3]) -> SMatrix<f64, 3, 6> {
 /// triangle `x` (m) with elasticity matrix `d` (Pa). Exact for P1 (constant integrand).
 pub fn element_stiffness(x: &[[f64; 2]; 3], d: &Matrix3<f64>) -> SMatrix<f64, 6, 6> {
     let (area, grads) = p1_gradients(x);
-    let b = b_matrix(&grads);
-    b.transpose() * d * b * area
+    SMatrix::<f64, 6, 6>::from_row_slice(&stiffness_entries(area, &grads, d))
+}
+
+/// The entries of [`element_stiffness`], row by row, from the triangle's `area` and P1 gradients
+/// `grads`: each 2x2 node block `area B_aᵀ (D B_b)` with `D B_b` formed once per node `b`
+/// (what the Jacobian hands to its sink; the Biot term reuses the gradients).
+pub fn stiffness_entries(area: f64, grads: &[[f64; 2]; 3], d: &Matrix3<f64>) -> [f64; 36] {
+    // D B_b (3x2) per node, times the area.
+    let mut db = [[[0.0; 2]; 3]; 3];
+    for (b, g) in grads.iter().enumerate() {
+        for i in 0..3 {
+            db[b][i][0] = area * (d[(i, 0)] * g[0] + d[(i, 2)] * g[1]);
+            db[b][i][1] = area * (d[(i, 1)] * g[1] + d[(i, 2)] * g[0]);
+        }
+    }
+    let mut k = [0.0; 36];
+    for (a, ga) in grads.iter().enumerate() {
+        for (b, m) in db.iter().enumerate() {
+            for c in 0..2 {
+                k[6 * (2 * a) + 2 * b + c] = ga[0] * m[0][c] + ga[1] * m[2][c];
+                k[6 * (2 * a + 1) + 2 * b + c] = ga[1] * m[1][c] + ga[0] * m[2][c];
+            }
+        }
+    }
+    k
 }
 
 /// Internal nodal forces `K_e u = area · Bᵀ (D (B u))` (N per m of thickness) of the nodal
@@ -434,6 +457,30 @@ mod tests {
 
     /// The internal forces through strain and stress are `K_e u` of the formed stiffness, for
     /// several shapes, materials and displacements; a rigid mode gives none.
+    /// The stiffness by node blocks is `area Bᵀ D B`, for several shapes and materials.
+    #[test]
+    fn stiffness_entries_are_the_b_transpose_d_b_product() {
+        for x in [
+            [[0.1, 0.2], [1.3, 0.1], [0.4, 0.9]],
+            [[0.0, 0.0], [1e-3, 0.0], [0.0, 2e-3]],
+        ] {
+            for (e, nu) in [(3.0e10, 0.25), (1.0e9, 0.499)] {
+                let d = plane_strain_d(e, nu);
+                let (area, g) = p1_gradients(&x);
+                let b = b_matrix(&g);
+                let want = b.transpose() * d * b * area;
+                let got = stiffness_entries(area, &g, &d);
+                let scale = want.amax();
+                for i in 0..6 {
+                    for j in 0..6 {
+                        let w = want[(i, j)];
+                        assert!((got[6 * i + j] - w).abs() < 1e-13 * scale, "{i} {j}");
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn internal_force_is_the_stiffness_times_the_displacements() {
         let shapes = [
