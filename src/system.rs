@@ -620,9 +620,9 @@ impl<'a> System<'a> {
                     *r -= f;
                 }
                 if coupled {
-                    let bdp = b * (self.p_value(c, x) - p0) * area;
-                    for (i, r) in re.iter_mut().enumerate() {
-                        *r -= bdp * g[i / 2][i % 2];
+                    let dp = self.p_value(c, x) - p0;
+                    for (r, v) in re.iter_mut().zip(Self::biot_vector(area, &g)) {
+                        *r -= b * dp * v;
                     }
                 }
                 sink.add(&self.u_rows(t), &re);

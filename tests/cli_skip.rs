@@ -159,24 +159,14 @@ fn result_files(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
 #[test]
 fn a_coupled_scene_without_contact_sets_up_its_displacement_preconditioner_once() {
     let events = ["FpJacobian", "MatPtAPNumeric", "PCSetUp"];
-    let scenes: [(&str, &[&str]); 2] = [
-        // Linear; five step lengths after the undrained step.
-        (
-            "four-fractures-conductive",
-            &["time.end=1000", "time.output_times=[1000.0]"],
-        ),
-        // Cubic law: Newton, several iterations per step.
-        (
-            "cubic-law-injection",
-            &["time.end=1000", "time.output_times=[1000.0]"],
-        ),
-    ];
-    for (name, sets) in scenes {
+    let sets = ["time.end=1000", "time.output_times=[1000.0]"];
+    // Linear, five step lengths after the undrained step; cubic law, Newton iterations per step.
+    for name in ["four-fractures-conductive", "cubic-law-injection"] {
         for ranks in [1, 2] {
             let run_case = |label: &str, options: &[&str]| {
                 let out = out_dir(&format!("skip_keep_u_{name}_{ranks}_{label}"));
                 let case = format!("cases/{name}.toml");
-                let (s, c) = run_with_events(ranks, &case, &out, sets, options, &events);
+                let (s, c) = run_with_events(ranks, &case, &out, &sets, options, &events);
                 (s, c, result_files(&out))
             };
             let (s_keep, keep, files_keep) = run_case("kept", &[]);

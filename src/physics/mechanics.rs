@@ -455,8 +455,6 @@ mod tests {
         }
     }
 
-    /// The internal forces through strain and stress are `K_e u` of the formed stiffness, for
-    /// several shapes, materials and displacements; a rigid mode gives none.
     /// The stiffness by node blocks is `area Bᵀ D B`, for several shapes and materials.
     #[test]
     fn stiffness_entries_are_the_b_transpose_d_b_product() {
@@ -481,6 +479,8 @@ mod tests {
         }
     }
 
+    /// The internal forces through strain and stress are `K_e u` of the formed stiffness, for
+    /// several shapes, materials and displacements; a rigid mode gives none.
     #[test]
     fn internal_force_is_the_stiffness_times_the_displacements() {
         let shapes = [

@@ -342,11 +342,6 @@ impl DirectAssembly {
         self.event_pattern.end()
     }
 
-    /// Assembles `input` into `jac` and, with `fs = Some((matrix, rows, values))`, the
-    /// fixed-stress matrix: the pressure block of the Jacobian plus `values[k]` on the diagonal at
-    /// "p"-split row `rows[k]`. The matrices are created on the pattern of `input` at the first
-    /// assembly (`DirectAssembly::create`); with `first_by_set_values` they must have been
-    /// assembled before, with their final pattern. Collective over `world`.
     /// Gives back the memory kept for later assemblies (the position of every entry, the buffers
     /// of other ranks' rows) when the run assembles no more: a linear scene without flow, one
     /// static step. An assembly after it would search the positions again (`FpSlotSearch`).
@@ -355,6 +350,11 @@ impl DirectAssembly {
         self.remote = Remote::default();
     }
 
+    /// Assembles `input` into `jac` and, with `fs = Some((matrix, rows, values))`, the
+    /// fixed-stress matrix: the pressure block of the Jacobian plus `values[k]` on the diagonal at
+    /// "p"-split row `rows[k]`. The matrices are created on the pattern of `input` at the first
+    /// assembly (`DirectAssembly::create`); with `first_by_set_values` they must have been
+    /// assembled before, with their final pattern. Collective over `world`.
     pub fn assemble(
         &mut self,
         input: &JacobianInput,
