@@ -1225,16 +1225,15 @@ fn default_recipe(mech: bool, flow: bool, fracture_sa: bool) -> &'static str {
 /// Option that keeps the preconditioner of the "u" split once it is set up.
 pub const KEEP_U_PC: &str = "-fieldsplit_u_ksp_reuse_preconditioner";
 
-/// In a coupled scene without contact (`constant_uu`) solved by a field split, the "u" split's
-/// preconditioner is set up once for the run ([`KEEP_U_PC`] as a default; `KEEP_U_PC 0` sets it
-/// up again with every Jacobian). Its matrix, the u-u block, is the same at every step length and
-/// in every state: only the flow rows depend on dt (backward Euler on the mass balance,
-/// quasi-static mechanics), and without contact the displacement rows are linear (the cubic law
-/// enters the flow rows; `system::tests::displacement_rows_do_not_depend_on_the_step`,
-/// `fracture::mechanics::tests::displacement_block_depends_on_the_state_only_through_contact`).
-/// A step-length change, or a Newton iteration of a cubic-law scene, then rebuilds the pressure
-/// side alone (the fixed-stress matrix and its AMG), not the aggregation or AMG hierarchy of the
-/// displacements (docs/performance.md, "The displacement preconditioner set up once").
+/// In a coupled scene without contact (`constant_uu`,
+/// [`crate::system::System::displacement_rows_constant`]) solved by a field split, the "u"
+/// split's preconditioner is set up once for the run ([`KEEP_U_PC`] as a default; `KEEP_U_PC 0`
+/// sets it up again with every Jacobian). Its matrix, the u-u block, is the same at every step
+/// length and in every state, and so are the displacement rows the assembly keeps
+/// (`solver::direct`, `FpFlowRows`). A step-length change, or a Newton iteration of a cubic-law
+/// scene, then rebuilds the pressure side alone (the fixed-stress matrix and its AMG), not the
+/// aggregation or AMG hierarchy of the displacements (docs/performance.md, "The displacement
+/// preconditioner set up once").
 fn keep_u_preconditioner(constant_uu: bool) -> Result<(), String> {
     let fieldsplit = Options::get_string("-pc_type")
         .map_err(|e| e.to_string())?
@@ -1466,7 +1465,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     let frame_band = solver::frame::configure(mech_on && flow_on && system.fmech.is_some())
         .map_err(AppError::Input)?;
     solver::apply_recipe(recipe).map_err(AppError::Run)?;
-    keep_u_preconditioner(mech_on && flow_on && !contact).map_err(AppError::Run)?;
+    keep_u_preconditioner(system.displacement_rows_constant()).map_err(AppError::Run)?;
     let (lo, hi) = dofs.range(rank);
     let nlocal = hi - lo;
     let bs = if mech_on && !flow_on { 2 } else { 1 };

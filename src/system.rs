@@ -18,6 +18,15 @@ pub trait VecSink {
 /// Receives additions of dense blocks (row-major) to a global matrix (negative indices are ignored).
 pub trait MatSink {
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]);
+
+    /// Whether the sink reads the values of a call with these rows. One that takes the index
+    /// arguments only (the passes that make a pattern), or keeps some rows as they are (the
+    /// displacement rows of a coupled scene after its first assembly), says no, and a kernel may
+    /// then skip computing those values and pass zeros of the right length instead, making the
+    /// same calls.
+    fn wants_values(&self, _rows: &[i32]) -> bool {
+        true
+    }
 }
 
 /// A dense sink for tests and small problems.
@@ -772,6 +781,20 @@ impl<'a> System<'a> {
         Ok(())
     }
 
+    /// Whether the Jacobian's displacement rows (u-u and u-p blocks) are the same at every step
+    /// length and in every state: in a coupled scene without contact. Only the flow rows depend
+    /// on dt (backward Euler on the mass balance, quasi-static mechanics), and without contact the
+    /// displacement rows are linear (the cubic law enters the flow rows). Tested:
+    /// `tests::displacement_rows_do_not_depend_on_the_step`,
+    /// `fracture::mechanics::tests::displacement_block_depends_on_the_state_only_through_contact`.
+    pub fn displacement_rows_constant(&self) -> bool {
+        let contact = self
+            .fmech
+            .as_ref()
+            .is_some_and(|fm| fm.law.iter().any(|l| l.contact > 0.0));
+        self.mech.is_some() && self.flow.is_some() && !contact
+    }
+
     /// Jacobian d(residual)/dx for a step of length `step.dt`, mirroring [`System::residual`] term by
     /// term. Dirichlet u rows and columns are dropped (the caller adds a unit diagonal).
     pub fn jacobian(&self, x: &[f64], step: StepInfo, sink: &mut dyn MatSink) {
@@ -784,13 +807,25 @@ impl<'a> System<'a> {
                 .unwrap_or(0.0);
             for &c in &self.cells {
                 let t = &self.mesh.triangles[c as usize];
-                // One set of P1 gradients per cell for the stiffness and the Biot term.
-                let (area, g) = crate::geometry::p1_gradients(&self.mesh.cell_coords(c));
                 let rows = self.u_rows(t);
-                sink.add(&rows, &rows, &mechanics::stiffness_entries(area, &g, &m.d));
+                let pc = [if coupled { self.dofs.p(c) } else { -1 }];
+                // The same calls without the values a sink does not read (the stiffness is
+                // about a third of an evaluation's time at a million cells).
+                let stiffness = sink.wants_values(&rows);
+                // One set of P1 gradients per cell for the stiffness and the Biot term.
+                let (area, g) = if stiffness || (coupled && sink.wants_values(&pc)) {
+                    crate::geometry::p1_gradients(&self.mesh.cell_coords(c))
+                } else {
+                    (0.0, [[0.0; 2]; 3])
+                };
+                let k = if stiffness {
+                    mechanics::stiffness_entries(area, &g, &m.d)
+                } else {
+                    [0.0; 36]
+                };
+                sink.add(&rows, &rows, &k);
                 if coupled {
                     let bv = Self::biot_vector(area, &g);
-                    let pc = [self.dofs.p(c)];
                     // dR_u/dp = -b area gradN (-L^T); dR_p/du = b area gradN (L).
                     sink.add(&rows, &pc, &bv.map(|v| -b * v));
                     let sc = self.flow.as_ref().map(|f| f.row_scale).unwrap_or(1.0);
@@ -1688,6 +1723,50 @@ mod tests {
         for dt in [10.0, 1e6] {
             assert_eq!(u_rows(dt), a, "u rows at dt = {dt} against dt = 0");
         }
+    }
+
+    /// A sink that reads no values gets the same calls (rows and columns, values of the same
+    /// lengths) as one that does, with the mechanics values left out (zeros); the coupled test
+    /// scene has constant displacement rows (no contact).
+    #[test]
+    fn a_pattern_only_sink_gets_the_same_calls() {
+        struct Calls {
+            values: bool,
+            calls: Vec<(Vec<i32>, Vec<i32>, usize)>,
+            nonzero: usize,
+        }
+        impl MatSink for Calls {
+            fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
+                self.calls.push((rows.to_vec(), cols.to_vec(), vals.len()));
+                self.nonzero += vals.iter().filter(|&&v| v != 0.0).count();
+            }
+            fn wants_values(&self, _rows: &[i32]) -> bool {
+                self.values
+            }
+        }
+        let (mesh, part, dofs) = coupled_on_one_rank();
+        let sys = system(&mesh, &dofs, &part, true, true);
+        assert!(sys.displacement_rows_constant());
+        let x: Vec<f64> = (0..sys.layout.global.len())
+            .map(|i| 1e-3 * i as f64)
+            .collect();
+        let calls = |values: bool| {
+            let mut c = Calls {
+                values,
+                calls: Vec::new(),
+                nonzero: 0,
+            };
+            sys.jacobian(&x, StepInfo { dt: 2.0, time: 2.0 }, &mut c);
+            c
+        };
+        let (with, without) = (calls(true), calls(false));
+        assert!(with.calls.len() > 10);
+        assert_eq!(with.calls, without.calls);
+        assert!(without.nonzero < with.nonzero, "mechanics values skipped");
+        assert!(
+            !system(&mesh, &dofs, &part, true, false).displacement_rows_constant(),
+            "mechanics only: no flow rows"
+        );
     }
 
     /// The residual is affine in x (linear physics): R(2x) - R(x) = R(x) - R(0).

@@ -7,14 +7,16 @@
 //! and creates the matrices on it (`FpPattern`, no search); the positions are searched at every
 //! assembly with `-fp_assembly_direct_search` (the path a changed pattern takes), or once, at the
 //! second assembly, after a first one through `MatSetValues` (`-fp_assembly_first_setvalues`,
-//! the way before), with the same run.
+//! the way before), with the same run. After the first assembly of a coupled scene without
+//! contact, only the flow rows are assembled again (`FpFlowRows`; every row with
+//! `-fp_assembly_all_rows`), with the same operators.
 
 mod common;
 use common::*;
 
 /// Runs `case` with `sets` and `options`, `-log_view` and the operator of every solve written to
 /// `mat.bin` in the output directory; returns the summary, the counts of `FpJacobian`,
-/// `FpSlotSearch`, `MatSetPreallCOO` and `FpPattern`, and the bytes of `mat.bin`.
+/// `FpSlotSearch`, `MatSetPreallCOO`, `FpPattern` and `FpFlowRows`, and the bytes of `mat.bin`.
 fn run_case(
     ranks: usize,
     case: &str,
@@ -28,7 +30,13 @@ fn run_case(
     let view = format!("binary:{}", mat.display());
     let mut opts = options.to_vec();
     opts.extend_from_slice(&["-ksp_view_mat", &view]);
-    let events = ["FpJacobian", "FpSlotSearch", "MatSetPreallCOO", "FpPattern"];
+    let events = [
+        "FpJacobian",
+        "FpSlotSearch",
+        "MatSetPreallCOO",
+        "FpPattern",
+        "FpFlowRows",
+    ];
     let (s, counts) = run_with_events(ranks, case, &out, sets, &opts, &events);
     let bytes = std::fs::read(&mat).expect("the operators were written");
     (s, counts, bytes)
@@ -159,19 +167,39 @@ fn direct_assembly_reproduces_the_set_values_runs_byte_for_byte() {
             );
             assert_eq!(
                 sv.1[1..],
-                [0, 0, 0],
+                [0, 0, 0, 0],
                 "{case}: no search, no COO, no pattern with MatSetValues"
             );
+            // Coupled scenes without contact keep their displacement rows after the first
+            // assembly and assemble only the flow rows again; Sneddon has no flow rows.
+            let flow_rows = if tag == "sneddon" { 0 } else { sv.1[0] - 1 };
             assert_eq!(
                 d.1,
-                [sv.1[0], 0, 0, 1],
-                "{case}: one pattern, no search, no COO, by default"
+                [sv.1[0], 0, 0, 1, flow_rows],
+                "{case}: one pattern, no search, no COO, the flow rows alone after the first, \
+                 by default"
             );
             assert!(
                 same_operators(&d.2, &sv.2),
                 "{case} on {ranks} rank(s): the operators differ"
             );
             assert_bitwise_same_run(&sv.0, &d.0, &format!("{case} on {ranks} rank(s)"));
+            if tag == "ff" || tag == "cubic" {
+                // Every row at every assembly: the same operators, bitwise.
+                let all = run_case(
+                    ranks,
+                    case,
+                    &format!("direct_{tag}_{ranks}_all"),
+                    sets,
+                    &["-fp_assembly_all_rows"],
+                );
+                assert_eq!(all.1, [sv.1[0], 0, 0, 1, 0], "{case}: every row");
+                assert!(
+                    all.2 == d.2,
+                    "{case} on {ranks} rank(s): the operators differ with every row"
+                );
+                assert_bitwise_same_run(&all.0, &d.0, &format!("{case}, every row"));
+            }
             if tag == "sneddon" {
                 // The way before: the first (here the only) assembly through `MatSetValues` into
                 // the preallocation, the same operators as `-fp_assembly_setvalues`, bitwise.
@@ -183,7 +211,7 @@ fn direct_assembly_reproduces_the_set_values_runs_byte_for_byte() {
                     sets,
                     &first,
                 );
-                assert_eq!(once.1, [sv.1[0], 0, 0, 0], "{case}: no pattern");
+                assert_eq!(once.1, [sv.1[0], 0, 0, 0, 0], "{case}: no pattern");
                 assert!(
                     once.2 == sv.2,
                     "{case} on {ranks} rank(s): the operators differ"
@@ -229,10 +257,15 @@ fn searching_at_every_assembly_gives_the_same_run() {
         assert_eq!(first_sv.1[0], once.1[0], "same assemblies");
         assert_eq!(
             every.1[1..],
-            [every.1[0], 0, 1],
-            "a search at every assembly"
+            [every.1[0], 0, 1, 0],
+            "a search (every row) at every assembly"
         );
-        assert_eq!(first_sv.1[1..], [1, 0, 0], "one search, no pattern");
+        // After the search at the second assembly, the flow rows alone.
+        assert_eq!(
+            first_sv.1[1..],
+            [1, 0, 0, once.1[0] - 2],
+            "one search, no pattern"
+        );
         assert!(every.2 == once.2, "the operators differ");
         assert!(
             same_operators(&first_sv.2, &once.2),

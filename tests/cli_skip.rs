@@ -210,9 +210,10 @@ fn a_scene_with_contact_sets_up_its_displacement_preconditioner_every_time() {
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout);
-    let c = log_view_counts(&text, &["FpJacobian", "MatPtAPNumeric"]);
-    println!("contact-compressed: FpJacobian, MatPtAPNumeric = {c:?}");
+    let c = log_view_counts(&text, &["FpJacobian", "MatPtAPNumeric", "FpFlowRows"]);
+    println!("contact-compressed: FpJacobian, MatPtAPNumeric, FpFlowRows = {c:?}");
     assert!(c[0] > 1, "Newton iterations");
+    assert_eq!(c[2], 0, "every row of every Jacobian: contact changes them");
     assert!(
         c[1] >= c[0] && c[1] % c[0] == 0,
         "a set-up per Jacobian: {c:?}"

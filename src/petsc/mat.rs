@@ -272,6 +272,12 @@ impl LocalPattern {
         self.len() == 0
     }
 
+    /// Where local row `row` starts in the value arrays of the diagonal and the off-diagonal
+    /// block (row-major, as PETSc stores them); `rows()` gives their lengths.
+    pub fn row_start(&self, row: usize) -> (usize, usize) {
+        (self.diag_ptr[row] as usize, self.off_ptr[row] as usize)
+    }
+
     /// The position of the entry at local row `row`, global column `col`, if it is stored.
     #[inline]
     pub fn position(&self, row: usize, col: Int) -> Option<usize> {

@@ -50,23 +50,38 @@ pub(crate) fn for_each_row(
     }
 }
 
-/// `h` updated with the index arguments of one sink call: FNV-1a over their lengths and values,
-/// two indices to a 64-bit word (half the chain of dependent multiplications of one word each;
-/// the multiplications carry a difference upward only, but never lose one, which is all a check
-/// of the same calls needs).
+/// `h` updated with the index arguments of one sink call: FNV-1a steps over their lengths and
+/// over a sum of one word per pair of indices, each word scrambled (a multiply-xorshift) with its
+/// place in the call, rows then columns. The words do not depend on each other, so a call costs
+/// two dependent multiplications instead of one per word (a chain that took about 0.05 s per
+/// evaluation at a million cells); the scramble makes the sum tell apart another order of the
+/// same indices, which a check of the same calls needs (it guards against accident, not against
+/// an adversary).
 #[inline]
 pub(crate) fn hash_call(h: u64, rows: &[i32], cols: &[i32]) -> u64 {
-    let mut h = mix(h, ((rows.len() as u64) << 32) | cols.len() as u64);
+    #[inline]
+    fn word(w: u64, place: u64) -> u64 {
+        let z = w.wrapping_add(place.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let z = (z ^ (z >> 31)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z ^ (z >> 29)
+    }
+    let mut sum = 0u64;
+    let mut place = 0u64;
     for part in [rows, cols] {
         let mut words = part.chunks_exact(2);
         for w in &mut words {
-            h = mix(h, (w[0] as u32 as u64) | ((w[1] as u32 as u64) << 32));
+            place += 1;
+            sum = sum.wrapping_add(word(
+                (w[0] as u32 as u64) | ((w[1] as u32 as u64) << 32),
+                place,
+            ));
         }
         if let [r] = words.remainder() {
-            h = mix(h, *r as u32 as u64);
+            place += 1;
+            sum = sum.wrapping_add(word(*r as u32 as u64 | (1 << 63), place));
         }
     }
-    h
+    mix(mix(h, ((rows.len() as u64) << 32) | cols.len() as u64), sum)
 }
 
 enum Mode<'a> {

@@ -4,7 +4,9 @@
 //! next assembly.
 //!
 //! Two evaluations make it, with no record of the sink calls (fresh memory is slow to touch on
-//! this machine, about 1 GB/s, and a record of 56 M entries took longer than an evaluation):
+//! this machine, about 1 GB/s, and a record of 56 M entries took longer than an evaluation);
+//! their sinks read no values ([`MatSink::wants_values`]), so the kernels skip computing the
+//! element stiffness:
 //! the first counts the entries of every owned row; the rows of other ranks go to their owner
 //! (one all-to-all of counts, one of the rows). The second puts each column at its row's next
 //! free place (a counting sort by row) and lists the places in sink order. Each row's distinct
@@ -76,6 +78,9 @@ impl MatSink for CountSink<'_> {
                 self.alone[i] |= NOT_PRECEDED;
             }
         }
+    }
+    fn wants_values(&self, _rows: &[i32]) -> bool {
+        false
     }
 }
 
@@ -166,6 +171,9 @@ impl MatSink for FillSink<'_> {
                 *c += 1;
             }
         }
+    }
+    fn wants_values(&self, _rows: &[i32]) -> bool {
+        false
     }
 }
 
@@ -432,7 +440,10 @@ pub struct PressureBlock {
 /// The pattern of this rank's rows of the fixed-stress matrix (numbered like the "p" split, rows
 /// `p_rows`): the pressure-pressure entries of the Jacobian pattern `jac` (this rank's rows from
 /// global row `lo`) and the diagonal of every pressure row, with where each Jacobian entry goes.
-/// An error when a "p"-split row is outside `p_rows`, missing or there twice.
+/// The "p"-split numbering keeps the order of the global one (ranks in turn, each rank's
+/// pressures in their global order), so the rows come in order and each row's columns stay
+/// sorted: one pass, no sort. An error when a "p"-split row is outside `p_rows`, missing or out
+/// of order.
 pub fn pressure_block(
     jac: &SplitCsr,
     lo: usize,
@@ -442,69 +453,63 @@ pub fn pressure_block(
     let (first, end) = (p_rows.0 as i32, p_rows.1 as i32);
     let n = p_rows.1 - p_rows.0;
     let nd = jac.diag_cols.len();
-    // Each "p"-split row's (column, Jacobian position) (sorted, no repeats; the diagonal's
-    // position NONE when the Jacobian does not store it) as (start, length) in `cols`.
-    const NONE: u32 = u32::MAX;
-    let mut order: Vec<Option<(usize, usize)>> = vec![None; n];
+    // The "p"-split index of each of this rank's rows (the diagonal block's columns), or -1.
+    let local: Vec<i32> = (0..jac.rows())
+        .map(|i| dofs.p_split_of_global((lo + i) as i32))
+        .collect();
     // Capacity for every Jacobian entry and a diagonal per row, of which only what is written
     // costs memory: growing vectors of this size would copy them into fresh memory again and again.
-    let mut cols = Vec::with_capacity(nd + jac.off_cols.len() + n);
-    let mut row = Vec::new();
-    for i in 0..jac.rows() {
-        let pr = dofs.p_split_of_global((lo + i) as i32);
+    let cap = nd + jac.off_cols.len() + n;
+    let mut out = PressureBlock {
+        csr: SplitCsr {
+            diag_ptr: Vec::with_capacity(n + 1),
+            diag_cols: Vec::with_capacity(cap),
+            off_ptr: Vec::with_capacity(n + 1),
+            off_cols: Vec::with_capacity(cap),
+        },
+        pairs: Vec::with_capacity(cap),
+        diag: vec![0; n],
+    };
+    let csr = &mut out.csr;
+    csr.diag_ptr.push(0);
+    csr.off_ptr.push(0);
+    // One row's (column, Jacobian position), sorted; the diagonal's position NONE when the
+    // Jacobian does not store it.
+    const NONE: u32 = u32::MAX;
+    let mut row: Vec<(i32, u32)> = Vec::new();
+    for (i, &pr) in local.iter().enumerate() {
         if pr < 0 {
             continue;
         }
+        let expected = first + csr.diag_ptr.len() as i32 - 1;
         if pr < first || pr >= end {
             return Err(format!(
                 "pressure row {pr} of Jacobian row {} is not on this rank",
                 lo + i
             ));
         }
+        if pr != expected {
+            return Err(format!(
+                "pressure row {pr} of Jacobian row {} out of order (row {expected} expected)",
+                lo + i
+            ));
+        }
         let (d0, d1) = (jac.diag_ptr[i] as usize, jac.diag_ptr[i + 1] as usize);
         let (o0, o1) = (jac.off_ptr[i] as usize, jac.off_ptr[i + 1] as usize);
+        // Sorted: other ranks' columns below this rank's, this rank's, those above.
+        let off = |j: usize| (dofs.p_split_of_global(jac.off_cols[j]), (nd + j) as u32);
         row.clear();
-        for (j, &c) in jac.diag_cols[d0..d1].iter().enumerate() {
-            let pc = dofs.p_split_of_global(c + lo as i32);
-            if pc >= 0 {
-                row.push((pc, (d0 + j) as u32));
-            }
+        row.extend((o0..o1).map(off).filter(|e| e.0 >= 0 && e.0 < first));
+        row.extend(
+            (d0..d1)
+                .map(|j| (local[jac.diag_cols[j] as usize], j as u32))
+                .filter(|e| e.0 >= 0),
+        );
+        row.extend((o0..o1).map(off).filter(|e| e.0 >= end));
+        if let Err(k) = row.binary_search_by_key(&pr, |e| e.0) {
+            row.insert(k, (pr, NONE));
         }
-        for (j, &c) in jac.off_cols[o0..o1].iter().enumerate() {
-            let pc = dofs.p_split_of_global(c);
-            if pc >= 0 {
-                row.push((pc, (nd + o0 + j) as u32));
-            }
-        }
-        // After a stored diagonal, which the dedup keeps.
-        row.push((pr, NONE));
-        row.sort_unstable();
-        row.dedup_by_key(|e| e.0);
-        if order[(pr - first) as usize]
-            .replace((cols.len(), row.len()))
-            .is_some()
-        {
-            return Err(format!("pressure row {pr} twice"));
-        }
-        cols.extend_from_slice(&row);
-    }
-    let mut out = PressureBlock {
-        csr: SplitCsr {
-            diag_ptr: Vec::with_capacity(n + 1),
-            diag_cols: Vec::with_capacity(cols.len()),
-            off_ptr: Vec::with_capacity(n + 1),
-            off_cols: Vec::with_capacity(cols.len()),
-        },
-        pairs: Vec::with_capacity(cols.len()),
-        diag: vec![0; n],
-    };
-    let csr = &mut out.csr;
-    csr.diag_ptr.push(0);
-    csr.off_ptr.push(0);
-    for (r, o) in order.iter().enumerate() {
-        let (s, m) =
-            o.ok_or_else(|| format!("no Jacobian row for pressure row {}", r as i32 + first))?;
-        for &(c, j) in &cols[s..s + m] {
+        for &(c, j) in &row {
             let at = if c >= first && c < end {
                 csr.diag_cols.push(c - first);
                 (csr.diag_cols.len() - 1) as u32
@@ -515,15 +520,22 @@ pub fn pressure_block(
             if j != NONE {
                 out.pairs.push((j, at));
             }
-            if c == r as i32 + first {
-                out.diag[r] = at;
+            if c == pr {
+                out.diag[(pr - first) as usize] = at;
             }
         }
         csr.diag_ptr.push(csr.diag_cols.len() as i32);
         csr.off_ptr.push(csr.off_cols.len() as i32);
     }
+    if csr.diag_ptr.len() != n + 1 {
+        return Err(format!(
+            "no Jacobian row for pressure row {}",
+            first + csr.diag_ptr.len() as i32 - 1
+        ));
+    }
     csr.diag_cols.shrink_to_fit();
     csr.off_cols.shrink_to_fit();
+    out.pairs.shrink_to_fit();
     let nd = csr.diag_cols.len() as u32;
     let position = |p: u32| if p & OFF != 0 { nd + (p & !OFF) } else { p };
     for (_, at) in out.pairs.iter_mut() {

@@ -20,6 +20,16 @@
 //! a first assembly through `MatSetValues`) before the stash of either matrix is processed, then
 //! its extra diagonal is added, again in the order of the `MatSetValues` path.
 //!
+//! In a coupled scene without contact the displacement rows (u-u and u-p blocks, two thirds of
+//! the entries) are the same at every step length and in every state
+//! ([`crate::system::System::displacement_rows_constant`]). After a full assembly, a later one
+//! then zeroes and adds only the other rows (`FpFlowRows`): the kernels still make every call
+//! (the hash and the count see them all), the sink skips the kept rows and the other ranks'
+//! displacement rows, and says it reads no values of a call whose rows are all kept
+//! ([`MatSink::wants_values`]: the element stiffness is not computed). The kept rows hold the
+//! sums a full pass would make again, so the matrix is the same, bitwise. `-fp_assembly_all_rows`
+//! assembles every row every time.
+//!
 //! As for COO ([`super::coo`]), every assembly hashes the index arguments of every sink call and
 //! counts the owned entries; a mismatch with the recorded pattern searches the positions again. An
 //! entry that is not stored at all (a new non-zero) on any rank makes the caller fall back to COO
@@ -113,6 +123,10 @@ enum Mode<'a> {
 struct DirectSink<'a> {
     lo: i32,
     hi: i32,
+    /// Owned rows `lo..keep_below` keep their values (counted and hashed, not added), and so do
+    /// the other ranks' displacement rows (`dofs` says which); see [`DirectAssembly::assemble`].
+    keep_below: i32,
+    keep_remote: Option<&'a DofMap>,
     mode: Mode<'a>,
     diag: &'a mut [f64],
     off: &'a mut [f64],
@@ -134,6 +148,8 @@ impl<'a> DirectSink<'a> {
         DirectSink {
             lo: range.0,
             hi: range.1,
+            keep_below: range.0,
+            keep_remote: None,
             mode,
             diag,
             off,
@@ -146,13 +162,31 @@ impl<'a> DirectSink<'a> {
 }
 
 impl MatSink for DirectSink<'_> {
+    /// Not for a call whose rows are all kept or dropped.
+    fn wants_values(&self, rows: &[i32]) -> bool {
+        rows.iter()
+            .any(|&r| r >= self.keep_below || (r >= 0 && r < self.lo))
+    }
+
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
         debug_assert_eq!(rows.len() * cols.len(), vals.len());
         self.hash = hash_call(self.hash, rows, cols);
         let (lo, hi) = (self.lo, self.hi);
+        // Entries kept per row (the non-negative columns), for the values pass.
+        let kept_n = match self.mode {
+            Mode::Values(_) => cols.iter().filter(|&&c| c >= 0).count(),
+            Mode::Search { .. } => 0,
+        };
+        let keep_below = self.keep_below;
         for_each_row(rows, cols, vals, |r, row| {
             if r < lo || r >= hi {
-                self.remote.push(r, cols, row);
+                if !self.keep_remote.is_some_and(|d| d.p_split_of_global(r) < 0) {
+                    self.remote.push(r, cols, row);
+                }
+                return;
+            }
+            if r < keep_below {
+                self.count += kept_n;
                 return;
             }
             let lr = (r - lo) as usize;
@@ -171,12 +205,12 @@ impl MatSink for DirectSink<'_> {
                     }
                 }
                 Mode::Values(slot) => {
-                    for (_, &v) in kept {
-                        let p = slot.get(self.count).copied().unwrap_or(NONE);
-                        self.count += 1;
-                        if p != NONE {
-                            add_at(self.diag, self.off, p as usize, v);
-                        }
+                    // Past the end of the positions (other calls than recorded, which the count
+                    // tells): dropped. A position past both blocks adds nowhere.
+                    let at = slot.get(self.count..self.count + kept_n).unwrap_or(&[]);
+                    self.count += kept_n;
+                    for ((_, &v), &p) in kept.zip(at) {
+                        add_at(self.diag, self.off, p as usize, v);
                     }
                 }
             }
@@ -190,6 +224,10 @@ struct Slots {
     hash: u64,
     slot: Vec<u32>,
     lens: (usize, usize),
+    /// The displacement rows (the first of this rank's rows), and where the rows after them
+    /// start in the diagonal and the off-diagonal block's values.
+    u_rows: usize,
+    tail: (usize, usize),
 }
 
 /// The fixed-stress matrix as Jacobian positions: (Jacobian position, fixed-stress position) of
@@ -208,6 +246,12 @@ pub enum Outcome {
     OutsidePattern,
 }
 
+/// The displacement rows of `rank`: the first of its rows (each rank numbers its displacements,
+/// then its pressures).
+fn displacement_rows(dofs: &DofMap, rank: usize) -> usize {
+    dofs.p_range(rank).0 - dofs.range(rank).0
+}
+
 /// Direct assembly state of one run.
 pub struct DirectAssembly {
     slots: Option<Slots>,
@@ -220,6 +264,13 @@ pub struct DirectAssembly {
     pub first_by_set_values: bool,
     /// Search the positions at every assembly (`-fp_assembly_direct_search`: tests that path).
     search_always: bool,
+    /// The displacement rows are the same at every assembly (a coupled scene without contact,
+    /// [`crate::system::System::displacement_rows_constant`]; not with `-fp_assembly_all_rows`):
+    /// once assembled, only the other rows are (`FpFlowRows`).
+    keep_u_rows: bool,
+    /// The displacement rows of the Jacobian hold the values of the current positions.
+    u_rows_done: bool,
+    event_flow_rows: petsc::Event,
 }
 
 /// The fixed-stress positions of the Jacobian's owned pressure-pressure entries (`jp`, the
@@ -268,7 +319,11 @@ fn fs_map(jp: &LocalPattern, sp: &Mat, diag_rows: &[i32], dofs: &DofMap) -> pets
 }
 
 impl DirectAssembly {
-    pub fn new(search_always: bool, first_by_set_values: bool) -> petsc::Result<DirectAssembly> {
+    pub fn new(
+        search_always: bool,
+        first_by_set_values: bool,
+        keep_u_rows: bool,
+    ) -> petsc::Result<DirectAssembly> {
         Ok(DirectAssembly {
             slots: None,
             fs: None,
@@ -277,6 +332,9 @@ impl DirectAssembly {
             event_pattern: petsc::Event::register("FpPattern")?,
             first_by_set_values,
             search_always,
+            keep_u_rows,
+            u_rows_done: false,
+            event_flow_rows: petsc::Event::register("FpFlowRows")?,
         })
     }
 
@@ -306,6 +364,11 @@ impl DirectAssembly {
         )
         .map_err(|e| PetscError::new(&e))?;
         let lens = rec.csr.lens();
+        let u_rows = displacement_rows(dofs, rank);
+        let tail = (
+            rec.csr.diag_ptr[u_rows] as usize,
+            rec.csr.off_ptr[u_rows] as usize,
+        );
         let block = match &sp {
             Some(_) => {
                 let rows = (dofs.p_split_first(rank), dofs.p_split_first(rank + 1));
@@ -338,7 +401,10 @@ impl DirectAssembly {
             hash: rec.hash,
             slot: rec.slot,
             lens,
+            u_rows,
+            tail,
         });
+        self.u_rows_done = false;
         self.event_pattern.end()
     }
 
@@ -370,14 +436,32 @@ impl DirectAssembly {
         let range = (system.range.0 as i32, system.range.1 as i32);
         let mut same = false;
         if let (Some(s), false) = (&self.slots, self.search_always) {
+            // The displacement rows kept as the last assembly left them when they cannot have
+            // changed: the same sums, so the same matrix as a full pass, bitwise.
+            let keep = self.keep_u_rows && self.u_rows_done;
+            let (below, from) = if keep {
+                (s.u_rows, s.tail)
+            } else {
+                (0, (0, 0))
+            };
+            if keep {
+                self.event_flow_rows.begin()?;
+            }
             let remote = &mut self.remote;
             let signature = jac.with_local_values(s.lens, |diag, off| {
-                diag.fill(0.0);
-                off.fill(0.0);
+                diag[from.0..].fill(0.0);
+                off[from.1..].fill(0.0);
                 let mut sink = DirectSink::new(range, Mode::Values(&s.slot), diag, off, remote);
+                if keep {
+                    sink.keep_below = range.0 + below as i32;
+                    sink.keep_remote = Some(system.dofs);
+                }
                 input.evaluate(&mut sink);
                 (sink.hash, sink.count)
             })?;
+            if keep {
+                self.event_flow_rows.end()?;
+            }
             same = signature == (s.hash, s.slot.len());
         }
         let mut missing = 0usize;
@@ -410,10 +494,17 @@ impl DirectAssembly {
                     self.fs = Some(fs_map(&pattern, sp, rows, system.dofs)?);
                 }
             }
+            let u_rows = displacement_rows(system.dofs, world.rank() as usize);
             self.slots = Some(Slots {
                 hash,
                 slot,
                 lens: pattern.lens(),
+                u_rows,
+                tail: if u_rows < pattern.rows() {
+                    pattern.row_start(u_rows)
+                } else {
+                    pattern.lens()
+                },
             });
             self.event_search.end()?;
         }
@@ -427,8 +518,11 @@ impl DirectAssembly {
         if any_missing > 0 {
             self.slots = None;
             self.fs = None;
+            self.u_rows_done = false;
             return Ok(Outcome::OutsidePattern);
         }
+        // Every rank made the same calls as recorded (or searched them anew, every row).
+        self.u_rows_done = true;
         let jl = self.slots.as_ref().map_or((0, 0), |s| s.lens);
         if let (Some((sp, _, values)), Some(map)) = (fs.as_mut(), &self.fs) {
             jac.with_local_values(jl, |jd, jo| {

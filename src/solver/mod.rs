@@ -449,6 +449,7 @@ impl Callbacks<'_> {
         Ok(Assembly::Direct(direct::DirectAssembly::new(
             Options::has("-fp_assembly_direct_search")?,
             !first_assembly_makes_pattern()?,
+            self.system.displacement_rows_constant() && !Options::has("-fp_assembly_all_rows")?,
         )?))
     }
 
