@@ -439,6 +439,8 @@ impl DirectAssembly {
             // The displacement rows kept as the last assembly left them when they cannot have
             // changed: the same sums, so the same matrix as a full pass, bitwise.
             let keep = self.keep_u_rows && self.u_rows_done;
+            // A full pass leaves the kept rows unusable until it has succeeded.
+            self.u_rows_done &= keep;
             let (below, from) = if keep {
                 (s.u_rows, s.tail)
             } else {
@@ -466,6 +468,7 @@ impl DirectAssembly {
         }
         let mut missing = 0usize;
         if !same {
+            self.u_rows_done = false;
             self.event_search.begin()?;
             let pattern = jac.local_pattern()?;
             // Each stored entry is hit about twice (element blocks overlap): reserve that much
