@@ -1726,7 +1726,8 @@ mod tests {
     }
 
     /// A sink that reads no values gets the same calls (rows and columns, values of the same
-    /// lengths) as one that does, with the mechanics values left out (zeros); the coupled test
+    /// lengths) as one that does, with the mechanics values left out (zeros), and one that reads
+    /// none of calls with displacement rows alone gets the flow rows whole; the coupled test
     /// scene has constant displacement rows (no contact).
     #[test]
     fn a_pattern_only_sink_gets_the_same_calls() {
@@ -1767,6 +1768,32 @@ mod tests {
             !system(&mesh, &dofs, &part, true, false).displacement_rows_constant(),
             "mechanics only: no flow rows"
         );
+        // A sink that reads no values of calls whose rows are all displacements (what the
+        // direct assembly keeps) still gets every value of the other rows.
+        struct FlowRows {
+            dense: DenseSink,
+            first_p: i32,
+        }
+        impl MatSink for FlowRows {
+            fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
+                MatSink::add(&mut self.dense, rows, cols, vals);
+            }
+            fn wants_values(&self, rows: &[i32]) -> bool {
+                rows.iter().any(|&r| r >= self.first_p)
+            }
+        }
+        let n = dofs.global_size();
+        let p0 = dofs.p_range(0).0;
+        let step = StepInfo { dt: 2.0, time: 2.0 };
+        let mut full = DenseSink::new_matrix(n);
+        sys.jacobian(&x, step, &mut full);
+        let mut flow = FlowRows {
+            dense: DenseSink::new_matrix(n),
+            first_p: p0 as i32,
+        };
+        sys.jacobian(&x, step, &mut flow);
+        assert_eq!(flow.dense.data[p0 * n..], full.data[p0 * n..]);
+        assert_ne!(flow.dense.data[..p0 * n], full.data[..p0 * n]);
     }
 
     /// The residual is affine in x (linear physics): R(2x) - R(x) = R(x) - R(0).

@@ -27,8 +27,9 @@
 //! (the hash and the count see them all), the sink skips the kept rows and the other ranks'
 //! displacement rows, and says it reads no values of a call whose rows are all kept
 //! ([`MatSink::wants_values`]: the element stiffness is not computed). The kept rows hold the
-//! sums a full pass would make again, so the matrix is the same, bitwise. `-fp_assembly_all_rows`
-//! assembles every row every time.
+//! sums a full pass would make again, so the matrix is the same, bitwise. Other calls than
+//! recorded on any rank send every rank to the search, which assembles every row.
+//! `-fp_assembly_all_rows` assembles every row every time.
 //!
 //! As for COO ([`super::coo`]), every assembly hashes the index arguments of every sink call and
 //! counts the owned entries; a mismatch with the recorded pattern searches the positions again. An
@@ -465,6 +466,14 @@ impl DirectAssembly {
                 self.event_flow_rows.end()?;
             }
             same = signature == (s.hash, s.slot.len());
+            if self.keep_u_rows {
+                // Every rank keeps its displacement rows or none does: a search on one rank
+                // assembles every row, and sends the rows it makes for another rank, which must
+                // then have zeroed them.
+                let mut all = 0i32;
+                world.all_reduce_into(&(same as i32), &mut all, SystemOperation::min());
+                same = all > 0;
+            }
         }
         let mut missing = 0usize;
         if !same {
