@@ -1426,16 +1426,14 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         .as_ref()
         .map(|m| m.dirichlet_exact.clone())
         .unwrap_or_default();
-    let contact = fmech
-        .as_ref()
-        .is_some_and(|fm| fm.law.iter().any(|l| l.contact > 0.0));
+    let system = System::with_fracture_mechanics(mesh, &dofs, &part, rank, mech, flow, fmech);
+    let contact = system.has_contact();
     let nonlinear = contact
-        || fmech.as_ref().is_some_and(|fm| {
+        || system.fmech.as_ref().is_some_and(|fm| {
             fm.coupling
                 .as_ref()
                 .is_some_and(|c| c.cubic.iter().any(|&b| b))
         });
-    let system = System::with_fracture_mechanics(mesh, &dofs, &part, rank, mech, flow, fmech);
 
     // PETSc objects.
     let fracture_sa =

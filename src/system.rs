@@ -788,11 +788,14 @@ impl<'a> System<'a> {
     /// `tests::displacement_rows_do_not_depend_on_the_step`,
     /// `fracture::mechanics::tests::displacement_block_depends_on_the_state_only_through_contact`.
     pub fn displacement_rows_constant(&self) -> bool {
-        let contact = self
-            .fmech
+        self.mech.is_some() && self.flow.is_some() && !self.has_contact()
+    }
+
+    /// Whether some fracture face has penalty contact (nonlinear in the displacements).
+    pub fn has_contact(&self) -> bool {
+        self.fmech
             .as_ref()
-            .is_some_and(|fm| fm.law.iter().any(|l| l.contact > 0.0));
-        self.mech.is_some() && self.flow.is_some() && !contact
+            .is_some_and(|fm| fm.law.iter().any(|l| l.contact > 0.0))
     }
 
     /// Jacobian d(residual)/dx for a step of length `step.dt`, mirroring [`System::residual`] term by

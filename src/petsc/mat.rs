@@ -273,7 +273,7 @@ impl LocalPattern {
     }
 
     /// Where local row `row` starts in the value arrays of the diagonal and the off-diagonal
-    /// block (row-major, as PETSc stores them); `rows()` gives their lengths.
+    /// block (row-major, as PETSc stores them); `row_start(rows())` is their lengths.
     pub fn row_start(&self, row: usize) -> (usize, usize) {
         (self.diag_ptr[row] as usize, self.off_ptr[row] as usize)
     }

@@ -247,12 +247,6 @@ pub enum Outcome {
     OutsidePattern,
 }
 
-/// The displacement rows of `rank`: the first of its rows (each rank numbers its displacements,
-/// then its pressures).
-fn displacement_rows(dofs: &DofMap, rank: usize) -> usize {
-    dofs.p_range(rank).0 - dofs.range(rank).0
-}
-
 /// Direct assembly state of one run.
 pub struct DirectAssembly {
     slots: Option<Slots>,
@@ -365,7 +359,8 @@ impl DirectAssembly {
         )
         .map_err(|e| PetscError::new(&e))?;
         let lens = rec.csr.lens();
-        let u_rows = displacement_rows(dofs, rank);
+        // The displacements are the first of a rank's rows.
+        let u_rows = dofs.u_range(rank).1;
         let tail = (
             rec.csr.diag_ptr[u_rows] as usize,
             rec.csr.off_ptr[u_rows] as usize,
@@ -440,8 +435,6 @@ impl DirectAssembly {
             // The displacement rows kept as the last assembly left them when they cannot have
             // changed: the same sums, so the same matrix as a full pass, bitwise.
             let keep = self.keep_u_rows && self.u_rows_done;
-            // A full pass leaves the kept rows unusable until it has succeeded.
-            self.u_rows_done &= keep;
             let (below, from) = if keep {
                 (s.u_rows, s.tail)
             } else {
@@ -506,17 +499,13 @@ impl DirectAssembly {
                     self.fs = Some(fs_map(&pattern, sp, rows, system.dofs)?);
                 }
             }
-            let u_rows = displacement_rows(system.dofs, world.rank() as usize);
+            let u_rows = system.dofs.u_range(world.rank() as usize).1;
             self.slots = Some(Slots {
                 hash,
                 slot,
                 lens: pattern.lens(),
                 u_rows,
-                tail: if u_rows < pattern.rows() {
-                    pattern.row_start(u_rows)
-                } else {
-                    pattern.lens()
-                },
+                tail: pattern.row_start(u_rows),
             });
             self.event_search.end()?;
         }
