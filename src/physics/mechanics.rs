@@ -99,13 +99,7 @@ pub fn element_internal_force(
     d: &Matrix3<f64>,
     u: &[f64; 6],
 ) -> [f64; 6] {
-    let mut eps = [0.0; 3];
-    for (a, g) in grads.iter().enumerate() {
-        let (ux, uy) = (u[2 * a], u[2 * a + 1]);
-        eps[0] += g[0] * ux;
-        eps[1] += g[1] * uy;
-        eps[2] += g[1] * ux + g[0] * uy;
-    }
+    let eps = strain_of_gradients(grads, u);
     let mut sig = [0.0; 3];
     for (i, s) in sig.iter_mut().enumerate() {
         *s = area * (d[(i, 0)] * eps[0] + d[(i, 1)] * eps[1] + d[(i, 2)] * eps[2]);
@@ -156,7 +150,12 @@ pub fn edge_traction(x0: [f64; 2], x1: [f64; 2], t: [f64; 2]) -> [f64; 4] {
 /// Constant strain `[ε_xx, ε_yy, γ_xy]` (dimensionless, engineering shear) of the P1 field with
 /// nodal displacements `u` (m) on the triangle `x` (m).
 pub fn element_strain(x: &[[f64; 2]; 3], u: &[f64; 6]) -> [f64; 3] {
-    let (_, grads) = p1_gradients(x);
+    strain_of_gradients(&p1_gradients(x).1, u)
+}
+
+/// [`element_strain`] from the triangle's P1 gradients `grads` (1/m).
+#[inline]
+pub fn strain_of_gradients(grads: &[[f64; 2]; 3], u: &[f64; 6]) -> [f64; 3] {
     let mut e = [0.0; 3];
     for (a, g) in grads.iter().enumerate() {
         let (ux, uy) = (u[2 * a], u[2 * a + 1]);
