@@ -22,6 +22,12 @@
 //! memory the entries were placed in becomes the values of the diagonal block: already touched,
 //! it is cheaper than fresh pages.
 //!
+//! Columns pair the same way ([`for_each_unit`]): a call's column followed by the next one
+//! (a node's x and y displacement columns), both inside or both outside this rank's, takes one
+//! place, marked [`PAIR`], and one position, the second's being the next; the values pass reads
+//! one position per pair. Together with the twin rows, a displacement block of an element call
+//! takes a quarter of its entries' places (33 M places instead of 56 M at a million cells).
+//!
 //! The fixed-stress matrix of the "p" split gets the pressure block of the pattern, with the
 //! pairs of positions its values are copied along ([`pressure_block`]).
 
@@ -39,18 +45,52 @@ use mpi::traits::*;
 /// Marks a position in the off-diagonal block while the diagonal block's length is not known.
 const OFF: u32 = 1 << 31;
 
+/// Marks a placed column that stands for itself and the next one (a column pair, [`for_each_unit`]).
+const PAIR: u32 = 1 << 31;
+
+/// Calls `f(j, pair)` for each unit of the kept (non-negative) columns of a sink call, in order:
+/// column `cols[j]` alone, or with `pair` the two columns `cols[j]` and `cols[j + 1] =
+/// cols[j] + 1`, both inside or both outside this rank's columns `lo..hi` (a node's x and y
+/// displacements). Columns pair from the first on. In a row with both, the second's position is
+/// the first's plus one (a row's columns are sorted in each block), so a pair takes one place in
+/// the pattern passes and one position in the values pass: half the places and positions of the
+/// displacement columns. Every sink that numbers entries by unit uses this one rule.
+#[inline]
+pub(super) fn for_each_unit(cols: &[i32], (lo, hi): (i32, i32), mut f: impl FnMut(usize, bool)) {
+    let n = cols.len();
+    let mut j = 0;
+    while j < n {
+        let c = cols[j];
+        if c < 0 {
+            j += 1;
+            continue;
+        }
+        let pair = j + 1 < n && c < i32::MAX && cols[j + 1] == c + 1 && c + 1 != lo && c + 1 != hi;
+        f(j, pair);
+        j += 1 + pair as usize;
+    }
+}
+
+/// The number of units ([`for_each_unit`]) of a sink call's columns.
+#[inline]
+pub(super) fn units(cols: &[i32], range: (i32, i32)) -> usize {
+    let mut n = 0;
+    for_each_unit(cols, range, |_, _| n += 1);
+    n
+}
+
 /// A row that some call has without the row after it (`NOT_FOLLOWED`) or without the row before
 /// it (`NOT_PRECEDED`), right beside it in the call's rows.
 const NOT_FOLLOWED: u8 = 1;
 const NOT_PRECEDED: u8 = 2;
 
-/// Pass 1: counts the kept (non-negative column) entries of every owned row, keeps the rows of
+/// Pass 1: counts the units ([`for_each_unit`]) of every owned row, keeps the rows of
 /// other ranks whole, and flags the owned rows a call has without their neighbour row beside them
 /// (what [`twin_rows`] needs).
 struct CountSink<'a> {
     lo: i32,
     hi: i32,
-    /// Entries of local row `i` at `count[i + 1]`.
+    /// Units of local row `i` at `count[i + 1]`.
     count: &'a mut [u32],
     /// [`NOT_FOLLOWED`] and [`NOT_PRECEDED`] of local row `i`.
     alone: &'a mut [u8],
@@ -59,8 +99,8 @@ struct CountSink<'a> {
 
 impl MatSink for CountSink<'_> {
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
-        let kept = cols.iter().filter(|&&c| c >= 0).count() as u32;
         let (lo, hi, n) = (self.lo, self.hi, cols.len());
+        let kept = units(cols, (lo, hi)) as u32;
         for (a, &r) in rows.iter().enumerate() {
             if r < 0 {
                 continue;
@@ -103,9 +143,10 @@ fn twin_rows(alone: &[u8]) -> Vec<bool> {
     twin
 }
 
-/// Pass 2: puts every kept column of an owned row at the row's next free place in `entry` and
-/// lists those places in sink order; a twin row ([`twin_rows`]) only takes and lists its places
-/// ([`split_rows`] fills them from the row before). Hashes the index arguments of every call.
+/// Pass 2: puts every unit of an owned row ([`for_each_unit`]: its column, marked with [`PAIR`]
+/// for a pair) at the row's next free place in `entry` and lists those places in sink order; a
+/// twin row ([`twin_rows`]) only takes and lists its places ([`split_rows`] fills them from the
+/// row before). Hashes the index arguments of every call.
 struct FillSink<'a> {
     lo: i32,
     hi: i32,
@@ -159,16 +200,22 @@ impl MatSink for FillSink<'_> {
                 return;
             }
             let (c, end) = (&mut self.cursor[i], self.end[i]);
-            for &col in cols.iter().filter(|&&col| col >= 0) {
+            let (entry, place) = (&mut *self.entry, &mut *self.place);
+            let mut full = false;
+            for_each_unit(cols, (lo, hi), |j, pair| {
                 if *c == end {
-                    self.overflow = true;
+                    full = true;
                     return;
                 }
                 if !twin {
-                    self.entry[*c as usize] = col;
+                    entry[*c as usize] = (cols[j] as u32 | if pair { PAIR } else { 0 }) as i32;
                 }
-                self.place.push(*c);
+                place.push(*c);
                 *c += 1;
+            });
+            if full {
+                self.overflow = true;
+                return;
             }
         }
     }
@@ -327,8 +374,14 @@ pub fn record(
     }
     let csr = split_rows(entry, &start, &twin, range, ncols, world.size() > 1);
     to_positions(&mut slot, entry, csr.diag_cols.len() as u32);
-    // Room for the values, exactly (growing by the vector's rule would double the mapping).
-    spare.reserve_exact(csr.diag_cols.len().saturating_sub(spare.len()));
+    // Room for the values, exactly (growing by the vector's rule would double the mapping). With
+    // column pairs there are fewer entries than values: the pages past them are faulted in now,
+    // in one call, rather than one by one when the values are zeroed.
+    let more = csr.diag_cols.len().saturating_sub(spare.len());
+    if more > 0 {
+        spare.reserve_exact(more);
+        crate::petsc::prefault(&mut spare);
+    }
     Ok(Recorded {
         csr,
         slot,
@@ -337,10 +390,11 @@ pub fn record(
     })
 }
 
-/// The pattern of the rows whose entries (columns) are `entry[start[i]..start[i + 1]]`, rows
-/// `range` (the diagonal block's columns too), columns below `ncols`: each row's distinct columns,
-/// sorted and split into the two blocks; each entry becomes its position in its block (an
-/// off-diagonal one marked with [`OFF`]). A twin row (`twin`, its entries not filled: those of
+/// The pattern of the rows whose entries (columns, a pair's first marked with [`PAIR`]) are
+/// `entry[start[i]..start[i + 1]]`, rows `range` (the diagonal block's columns too), columns
+/// below `ncols`: each row's distinct columns (a pair's two), sorted and split into the two
+/// blocks; each entry becomes its (first) column's position in its block (an off-diagonal one
+/// marked with [`OFF`]). A twin row (`twin`, its entries not filled: those of
 /// the row before, in the same order) gets the columns of the row before, and its entries their
 /// positions, shifted past that row's. `off` says whether there may be off-diagonal columns (room
 /// is reserved for them).
@@ -390,11 +444,20 @@ fn split_rows(
         }
         let row = &mut entry[start[i] as usize..start[i + 1] as usize];
         distinct.clear();
-        for &c in row.iter() {
-            let s = &mut seen_in[c as usize];
-            if *s != i as u32 {
-                *s = i as u32;
-                distinct.push(c);
+        for e in row.iter_mut() {
+            let u = *e as u32;
+            let c = (u & !PAIR) as usize;
+            *e = c as i32;
+            let mut keep = |c: usize| {
+                let s = &mut seen_in[c];
+                if *s != i as u32 {
+                    *s = i as u32;
+                    distinct.push(c as i32);
+                }
+            };
+            keep(c);
+            if u & PAIR != 0 {
+                keep(c + 1);
             }
         }
         distinct.sort_unstable();
@@ -720,6 +783,81 @@ mod tests {
         assert!(!fill.overflow);
         fill.add(&[1], &[1], &[0.0]);
         assert!(fill.overflow);
+    }
+
+    /// Units of a call: pairs from the first column on, not across a negative column, a rank's
+    /// first column or the first column past it.
+    #[test]
+    fn columns_pair_with_the_next_one_inside_or_outside_the_rank_alike() {
+        let of = |cols: &[i32], range| {
+            let mut u = Vec::new();
+            for_each_unit(cols, range, |j, pair| u.push((j, pair)));
+            assert_eq!(units(cols, range), u.len());
+            u
+        };
+        // 4-5 pair, 6 alone (6-7 is no pair: no 7), 8-9 pair, 10 alone (9 is taken).
+        let u = of(&[4, 5, 6, 8, 9, 10], (0, 100));
+        assert_eq!(u, [(0, true), (2, false), (3, true), (5, false)]);
+        // Nothing pairs across a negative column, and a negative column is no unit.
+        assert_eq!(of(&[-1, 3, -1, 4], (0, 100)), [(1, false), (3, false)]);
+        // Rank 10..20: 9-10 and 19-20 straddle its bounds; 8-9 (outside) and 20-21 (outside)
+        // pair.
+        assert_eq!(
+            of(&[9, 10, 19, 20], (10, 20)),
+            [(0, false), (1, false), (2, false), (3, false)]
+        );
+        assert_eq!(of(&[8, 9, 20, 21], (10, 20)), [(0, true), (2, true)]);
+        assert_eq!(of(&[i32::MAX], (0, 1)), [(0, false)]);
+    }
+
+    /// Pairs take one place and one position: the pattern is that of the columns one by one,
+    /// and each pair's position is that of its first column, its second's the next one, in both
+    /// blocks, on a twin row too.
+    #[test]
+    fn a_column_pair_takes_one_place_and_one_position() {
+        // Rows 2 and 3 (twins) of 8, columns 2 and 3 in the diagonal block.
+        let calls = |sink: &mut dyn MatSink| {
+            sink.add(&[2, 3], &[2, 3, 6, 7], &[0.0; 8]);
+            sink.add(&[2, 3], &[0, 1, 2], &[0.0; 6]);
+            sink.add(&[2, 3], &[7, 3], &[0.0; 4]);
+        };
+        let (lo, hi, n) = (2, 4, 2);
+        let (mut count, mut alone) = (vec![0u32; n + 1], vec![0u8; n]);
+        calls(&mut CountSink {
+            lo,
+            hi,
+            count: &mut count,
+            alone: &mut alone,
+            remote: &mut Remote::default(),
+        });
+        // Units per row: 2 + 2 + 2.
+        assert_eq!(count, [0, 6, 6]);
+        let twin = twin_rows(&alone);
+        assert_eq!(twin, [false, true]);
+        let start = [0u32, 6, 12];
+        let mut cursor = start[..n].to_vec();
+        let (mut entry, mut slot) = (vec![-9; 12], Vec::new());
+        let mut fill = FillSink::new(
+            (lo, hi),
+            (&mut cursor, &start[1..]),
+            &mut entry,
+            &mut slot,
+            &twin,
+        );
+        calls(&mut fill);
+        assert!(!fill.overflow);
+        let csr = split_rows(&mut entry, &start, &twin, (2, 4), 8, true);
+        // Row 2: diagonal 2, 3; off-diagonal 0, 1, 6, 7. Row 3 the same.
+        assert_eq!(csr.diag_cols, [0, 1, 0, 1]);
+        assert_eq!(csr.off_cols, [0, 1, 6, 7, 0, 1, 6, 7]);
+        let nd = csr.diag_cols.len() as u32;
+        to_positions(&mut slot, &entry, nd);
+        // In sink order, call by call and row by row: (2-3) -> 0, (6-7) -> nd + 2 in row 2,
+        // the same past row 2's in row 3; (0-1) -> nd, (2) -> 0; (7) -> nd + 3, (3) -> 1.
+        assert_eq!(
+            slot,
+            [0, nd + 2, 2, nd + 6, nd, 0, nd + 4, 2, nd + 3, 1, nd + 7, 3]
+        );
     }
 
     #[test]

@@ -31,6 +31,10 @@
 //! recorded on any rank send every rank to the search, which assembles every row.
 //! `-fp_assembly_all_rows` assembles every row every time.
 //!
+//! Positions are per column unit ([`csr::for_each_unit`]): a pair of columns `c`, `c + 1` (a
+//! node's x and y) has one, the second value going to the next position; the search checks that
+//! the stored pattern has it there.
+//!
 //! As for COO ([`super::coo`]), every assembly hashes the index arguments of every sink call and
 //! counts the owned entries; a mismatch with the recorded pattern searches the positions again. An
 //! entry that is not stored at all (a new non-zero) on any rank makes the caller fall back to COO
@@ -173,11 +177,8 @@ impl MatSink for DirectSink<'_> {
         debug_assert_eq!(rows.len() * cols.len(), vals.len());
         self.hash = hash_call(self.hash, rows, cols);
         let (lo, hi) = (self.lo, self.hi);
-        // Entries kept per row (the non-negative columns), for the values pass.
-        let kept_n = match self.mode {
-            Mode::Values(_) => cols.iter().filter(|&&c| c >= 0).count(),
-            Mode::Search { .. } => 0,
-        };
+        // Positions per row (units of the non-negative columns, [`csr::for_each_unit`]).
+        let kept_n = csr::units(cols, (lo, hi));
         let keep_below = self.keep_below;
         for_each_row(rows, cols, vals, |r, row| {
             if r < lo || r >= hi {
@@ -191,28 +192,42 @@ impl MatSink for DirectSink<'_> {
                 return;
             }
             let lr = (r - lo) as usize;
-            let kept = cols.iter().zip(row).filter(|e| *e.0 >= 0);
+            let (diag, off) = (&mut *self.diag, &mut *self.off);
+            self.count += kept_n;
             match &mut self.mode {
                 Mode::Search { pattern, slot } => {
-                    for (&c, &v) in kept {
-                        let p = pattern.position(lr, c).map_or(NONE, |p| p as u32);
-                        slot.push(p);
-                        self.count += 1;
-                        if p == NONE {
-                            self.missing += 1;
-                        } else {
-                            add_at(self.diag, self.off, p as usize, v);
+                    let missing = &mut self.missing;
+                    csr::for_each_unit(cols, (lo, hi), |j, pair| {
+                        let at = |c: i32| pattern.position(lr, c).map_or(NONE, |p| p as u32);
+                        let mut p = at(cols[j]);
+                        // A pair's second column right after its first (else it is not stored).
+                        if pair && p != NONE && at(cols[j] + 1) != p + 1 {
+                            p = NONE;
                         }
-                    }
+                        slot.push(p);
+                        if p == NONE {
+                            *missing += 1;
+                            return;
+                        }
+                        add_at(diag, off, p as usize, row[j]);
+                        if pair {
+                            add_at(diag, off, p as usize + 1, row[j + 1]);
+                        }
+                    });
                 }
                 Mode::Values(slot) => {
                     // Past the end of the positions (other calls than recorded, which the count
                     // tells): dropped. A position past both blocks adds nowhere.
-                    let at = slot.get(self.count..self.count + kept_n).unwrap_or(&[]);
-                    self.count += kept_n;
-                    for ((_, &v), &p) in kept.zip(at) {
-                        add_at(self.diag, self.off, p as usize, v);
-                    }
+                    let from = self.count - kept_n;
+                    let mut at = slot.get(from..self.count).unwrap_or(&[]).iter();
+                    csr::for_each_unit(cols, (lo, hi), |j, pair| {
+                        if let Some(&p) = at.next() {
+                            add_at(diag, off, p as usize, row[j]);
+                            if pair {
+                                add_at(diag, off, p as usize + 1, row[j + 1]);
+                            }
+                        }
+                    });
                 }
             }
         });
