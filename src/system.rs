@@ -27,6 +27,14 @@ pub trait MatSink {
     fn wants_values(&self, _rows: &[i32]) -> bool {
         true
     }
+
+    /// Whether the sink takes a call with these rows at all. One that keeps those rows and makes
+    /// nothing of the call (a direct assembly of the flow rows alone: the displacement rows of a
+    /// coupled scene without contact) says no, and a kernel may then skip the call. The sinks
+    /// that make a pattern or record calls take every call.
+    fn wants_call(&self, _rows: &[i32]) -> bool {
+        true
+    }
 }
 
 /// A dense sink for tests and small problems.
@@ -812,9 +820,11 @@ impl<'a> System<'a> {
                 let t = &self.mesh.triangles[c as usize];
                 let rows = self.u_rows(t);
                 let pc = [if coupled { self.dofs.p(c) } else { -1 }];
+                // No displacement-row calls for a sink that keeps those rows.
+                let whole = sink.wants_call(&rows);
                 // The same calls without the values a sink does not read (the stiffness is
                 // about a third of an evaluation's time at a million cells).
-                let stiffness = sink.wants_values(&rows);
+                let stiffness = whole && sink.wants_values(&rows);
                 // One set of P1 gradients per cell for the stiffness and the Biot term.
                 let (area, g) = if stiffness || (coupled && sink.wants_values(&pc)) {
                     crate::geometry::p1_gradients(&self.mesh.cell_coords(c))
@@ -826,11 +836,15 @@ impl<'a> System<'a> {
                 } else {
                     [0.0; 36]
                 };
-                sink.add(&rows, &rows, &k);
+                if whole {
+                    sink.add(&rows, &rows, &k);
+                }
                 if coupled {
                     let bv = Self::biot_vector(area, &g);
                     // dR_u/dp = -b area gradN (-L^T); dR_p/du = b area gradN (L).
-                    sink.add(&rows, &pc, &bv.map(|v| -b * v));
+                    if whole {
+                        sink.add(&rows, &pc, &bv.map(|v| -b * v));
+                    }
                     let sc = self.flow.as_ref().map(|f| f.row_scale).unwrap_or(1.0);
                     sink.add(&pc, &rows, &bv.map(|v| sc * b * v));
                 }
@@ -1730,8 +1744,9 @@ mod tests {
 
     /// A sink that reads no values gets the same calls (rows and columns, values of the same
     /// lengths) as one that does, with the mechanics values left out (zeros), and one that reads
-    /// none of calls with displacement rows alone gets the flow rows whole; the coupled test
-    /// scene has constant displacement rows (no contact).
+    /// none of calls with displacement rows alone gets the flow rows whole, also when it takes
+    /// none of those calls ([`MatSink::wants_call`]); the coupled test scene has constant
+    /// displacement rows (no contact).
     #[test]
     fn a_pattern_only_sink_gets_the_same_calls() {
         struct Calls {
@@ -1776,13 +1791,21 @@ mod tests {
         struct FlowRows {
             dense: DenseSink,
             first_p: i32,
+            /// Say no to displacement-only calls ([`MatSink::wants_call`]).
+            skip: bool,
+            /// Calls whose rows are all displacement rows.
+            u_only: usize,
         }
         impl MatSink for FlowRows {
             fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
+                self.u_only += !self.wants_values(rows) as usize;
                 MatSink::add(&mut self.dense, rows, cols, vals);
             }
             fn wants_values(&self, rows: &[i32]) -> bool {
                 rows.iter().any(|&r| r >= self.first_p)
+            }
+            fn wants_call(&self, rows: &[i32]) -> bool {
+                !self.skip || self.wants_values(rows)
             }
         }
         let n = dofs.global_size();
@@ -1790,13 +1813,26 @@ mod tests {
         let step = StepInfo { dt: 2.0, time: 2.0 };
         let mut full = DenseSink::new_matrix(n);
         sys.jacobian(&x, step, &mut full);
-        let mut flow = FlowRows {
-            dense: DenseSink::new_matrix(n),
-            first_p: p0 as i32,
+        let flow_rows = |skip: bool| {
+            let mut flow = FlowRows {
+                dense: DenseSink::new_matrix(n),
+                first_p: p0 as i32,
+                skip,
+                u_only: 0,
+            };
+            sys.jacobian(&x, step, &mut flow);
+            assert_eq!(flow.dense.data[p0 * n..], full.data[p0 * n..]);
+            assert_ne!(flow.dense.data[..p0 * n], full.data[..p0 * n]);
+            flow.u_only
         };
-        sys.jacobian(&x, step, &mut flow);
-        assert_eq!(flow.dense.data[p0 * n..], full.data[p0 * n..]);
-        assert_ne!(flow.dense.data[..p0 * n], full.data[..p0 * n]);
+        // Without the displacement-only calls (two per cell: u-u and u-p), the flow rows are
+        // whole too.
+        let (with, without) = (flow_rows(false), flow_rows(true));
+        assert_eq!(
+            with - without,
+            2 * sys.cells.len(),
+            "{with} and {without} calls"
+        );
     }
 
     /// The residual is affine in x (linear physics): R(2x) - R(x) = R(x) - R(0).

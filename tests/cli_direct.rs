@@ -9,7 +9,8 @@
 //! second assembly, after a first one through `MatSetValues` (`-fp_assembly_first_setvalues`,
 //! the way before), with the same run. After the first assembly of a coupled scene without
 //! contact, only the flow rows are assembled again (`FpFlowRows`; every row with
-//! `-fp_assembly_all_rows`), with the same operators.
+//! `-fp_assembly_all_rows`), with the same operators; and the same with a position per column
+//! instead of one per column pair (`-fp_assembly_no_pairs`).
 
 mod common;
 use common::*;
@@ -199,6 +200,24 @@ fn direct_assembly_reproduces_the_set_values_runs_byte_for_byte() {
                     "{case} on {ranks} rank(s): the operators differ with every row"
                 );
                 assert_bitwise_same_run(&all.0, &d.0, &format!("{case}, every row"));
+                // A position per column instead of one per column pair (a node's x and y):
+                // the same operators, bitwise.
+                let single = run_case(
+                    ranks,
+                    case,
+                    &format!("direct_{tag}_{ranks}_no_pairs"),
+                    sets,
+                    &["-fp_assembly_no_pairs"],
+                );
+                assert_eq!(
+                    single.1, d.1,
+                    "{case}: the same events without column pairs"
+                );
+                assert!(
+                    single.2 == d.2,
+                    "{case} on {ranks} rank(s): the operators differ without column pairs"
+                );
+                assert_bitwise_same_run(&single.0, &d.0, &format!("{case}, no column pairs"));
             }
             if tag == "sneddon" {
                 // The way before: the first (here the only) assembly through `MatSetValues` into

@@ -54,9 +54,15 @@ const PAIR: u32 = 1 << 31;
 /// displacements). Columns pair from the first on. In a row with both, the second's position is
 /// the first's plus one (a row's columns are sorted in each block), so a pair takes one place in
 /// the pattern passes and one position in the values pass: half the places and positions of the
-/// displacement columns. Every sink that numbers entries by unit uses this one rule.
+/// displacement columns. Every sink that numbers entries by unit uses this one rule. Without
+/// `pairs` (`-fp_assembly_no_pairs`) every column is a unit of its own.
 #[inline]
-pub(super) fn for_each_unit(cols: &[i32], (lo, hi): (i32, i32), mut f: impl FnMut(usize, bool)) {
+pub(super) fn for_each_unit(
+    cols: &[i32],
+    (lo, hi): (i32, i32),
+    pairs: bool,
+    mut f: impl FnMut(usize, bool),
+) {
     let n = cols.len();
     let mut j = 0;
     while j < n {
@@ -65,7 +71,12 @@ pub(super) fn for_each_unit(cols: &[i32], (lo, hi): (i32, i32), mut f: impl FnMu
             j += 1;
             continue;
         }
-        let pair = j + 1 < n && c < i32::MAX && cols[j + 1] == c + 1 && c + 1 != lo && c + 1 != hi;
+        let pair = pairs
+            && j + 1 < n
+            && c < i32::MAX
+            && cols[j + 1] == c + 1
+            && c + 1 != lo
+            && c + 1 != hi;
         f(j, pair);
         j += 1 + pair as usize;
     }
@@ -73,9 +84,9 @@ pub(super) fn for_each_unit(cols: &[i32], (lo, hi): (i32, i32), mut f: impl FnMu
 
 /// The number of units ([`for_each_unit`]) of a sink call's columns.
 #[inline]
-pub(super) fn units(cols: &[i32], range: (i32, i32)) -> usize {
+pub(super) fn units(cols: &[i32], range: (i32, i32), pairs: bool) -> usize {
     let mut n = 0;
-    for_each_unit(cols, range, |_, _| n += 1);
+    for_each_unit(cols, range, pairs, |_, _| n += 1);
     n
 }
 
@@ -95,12 +106,14 @@ struct CountSink<'a> {
     /// [`NOT_FOLLOWED`] and [`NOT_PRECEDED`] of local row `i`.
     alone: &'a mut [u8],
     remote: &'a mut Remote,
+    /// Columns pair ([`for_each_unit`]).
+    pairs: bool,
 }
 
 impl MatSink for CountSink<'_> {
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
         let (lo, hi, n) = (self.lo, self.hi, cols.len());
-        let kept = units(cols, (lo, hi)) as u32;
+        let kept = units(cols, (lo, hi), self.pairs) as u32;
         for (a, &r) in rows.iter().enumerate() {
             if r < 0 {
                 continue;
@@ -157,6 +170,7 @@ struct FillSink<'a> {
     entry: &'a mut [i32],
     place: &'a mut Vec<u32>,
     twin: &'a [bool],
+    pairs: bool,
     /// A row got more entries than the first evaluation counted (those are dropped), or a twin
     /// came without its row before.
     overflow: bool,
@@ -169,7 +183,7 @@ impl<'a> FillSink<'a> {
         (cursor, end): (&'a mut [u32], &'a [u32]),
         entry: &'a mut [i32],
         place: &'a mut Vec<u32>,
-        twin: &'a [bool],
+        (twin, pairs): (&'a [bool], bool),
     ) -> FillSink<'a> {
         FillSink {
             lo,
@@ -180,6 +194,7 @@ impl<'a> FillSink<'a> {
             entry,
             place,
             twin,
+            pairs,
             overflow: false,
         }
     }
@@ -202,7 +217,7 @@ impl MatSink for FillSink<'_> {
             let (c, end) = (&mut self.cursor[i], self.end[i]);
             let (entry, place) = (&mut *self.entry, &mut *self.place);
             let mut full = false;
-            for_each_unit(cols, (lo, hi), |j, pair| {
+            for_each_unit(cols, (lo, hi), self.pairs, |j, pair| {
                 if *c == end {
                     full = true;
                     return;
@@ -299,7 +314,7 @@ fn for_each_flat_row(rows: &[i32], lo: i32, mut f: impl FnMut(usize, &[i32])) {
 /// Builds the pattern of this rank's rows (`range`, square: the diagonal block's columns are the
 /// same range; `firsts` every rank's first row, `ncols` the global size) from two evaluations of
 /// `input` (count, then place), and the positions of its entries. The rows of other ranks are left
-/// in `remote`. An error on every rank when one has more entries than 32-bit positions reach, or
+/// in `remote`; columns pair when `pairs` says so ([`for_each_unit`]). An error on every rank when one has more entries than 32-bit positions reach, or
 /// when the two evaluations made other calls. Collective over `world`.
 pub fn record(
     input: &JacobianInput,
@@ -307,6 +322,7 @@ pub fn record(
     firsts: &[usize],
     ncols: usize,
     remote: &mut Remote,
+    pairs: bool,
     world: &SimpleCommunicator,
 ) -> Result<Recorded, String> {
     let (lo, hi) = range;
@@ -321,6 +337,7 @@ pub fn record(
         count: &mut start,
         alone: &mut alone,
         remote,
+        pairs,
     });
     let received = exchange(world, firsts, remote);
     for_each_flat_row(&received, lo as i32, |r, cs| {
@@ -358,7 +375,7 @@ pub fn record(
         (&mut cursor, &start[1..]),
         entry,
         &mut slot,
-        &twin,
+        (&twin, pairs),
     );
     input.evaluate(&mut fill);
     let (hash, overflow) = (fill.hash, fill.overflow);
@@ -652,6 +669,7 @@ mod tests {
             count: &mut count,
             alone: &mut alone,
             remote: &mut remote,
+            pairs: true,
         });
         assert_eq!(count, [0, 2, 1]);
         let mut kept = Vec::new();
@@ -664,7 +682,7 @@ mod tests {
             (&mut cursor, &end),
             &mut entry,
             &mut place,
-            &[false; 2],
+            (&[false; 2], true),
         );
         calls(&mut fill);
         assert!(!fill.overflow);
@@ -700,6 +718,7 @@ mod tests {
             count: &mut count,
             alone: &mut alone,
             remote: &mut Remote::default(),
+            pairs: true,
         });
         (count, alone)
     }
@@ -724,7 +743,7 @@ mod tests {
             (&mut cursor, &start[1..]),
             &mut entry,
             &mut slot,
-            &twin,
+            (&twin, true),
         );
         calls(&mut fill);
         assert!(!fill.overflow);
@@ -777,7 +796,7 @@ mod tests {
             (&mut cursor, &end),
             &mut entry,
             &mut place,
-            &[false, true],
+            (&[false, true], true),
         );
         fill.add(&[0, 1], &[0], &[0.0; 2]);
         assert!(!fill.overflow);
@@ -791,8 +810,8 @@ mod tests {
     fn columns_pair_with_the_next_one_inside_or_outside_the_rank_alike() {
         let of = |cols: &[i32], range| {
             let mut u = Vec::new();
-            for_each_unit(cols, range, |j, pair| u.push((j, pair)));
-            assert_eq!(units(cols, range), u.len());
+            for_each_unit(cols, range, true, |j, pair| u.push((j, pair)));
+            assert_eq!(units(cols, range, true), u.len());
             u
         };
         // 4-5 pair, 6 alone (6-7 is no pair: no 7), 8-9 pair, 10 alone (9 is taken).
@@ -810,54 +829,86 @@ mod tests {
         assert_eq!(of(&[i32::MAX], (0, 1)), [(0, false)]);
     }
 
-    /// Pairs take one place and one position: the pattern is that of the columns one by one,
-    /// and each pair's position is that of its first column, its second's the next one, in both
-    /// blocks, on a twin row too.
-    #[test]
-    fn a_column_pair_takes_one_place_and_one_position() {
-        // Rows 2 and 3 (twins) of 8, columns 2 and 3 in the diagonal block.
-        let calls = |sink: &mut dyn MatSink| {
-            sink.add(&[2, 3], &[2, 3, 6, 7], &[0.0; 8]);
-            sink.add(&[2, 3], &[0, 1, 2], &[0.0; 6]);
-            sink.add(&[2, 3], &[7, 3], &[0.0; 4]);
-        };
+    /// Rows 2 and 3 (twins) of 8, columns 2 and 3 in the diagonal block: pairs in both blocks.
+    fn pair_calls(sink: &mut dyn MatSink) {
+        sink.add(&[2, 3], &[2, 3, 6, 7], &[0.0; 8]);
+        sink.add(&[2, 3], &[0, 1, 2], &[0.0; 6]);
+        sink.add(&[2, 3], &[7, 3], &[0.0; 4]);
+    }
+
+    /// The units per row, pattern and positions of [`pair_calls`] as [`record`] makes them on one
+    /// rank, columns paired or not.
+    fn pair_pattern(pairs: bool) -> (Vec<u32>, SplitCsr, Vec<u32>) {
         let (lo, hi, n) = (2, 4, 2);
         let (mut count, mut alone) = (vec![0u32; n + 1], vec![0u8; n]);
-        calls(&mut CountSink {
+        pair_calls(&mut CountSink {
             lo,
             hi,
             count: &mut count,
             alone: &mut alone,
             remote: &mut Remote::default(),
+            pairs,
         });
-        // Units per row: 2 + 2 + 2.
-        assert_eq!(count, [0, 6, 6]);
         let twin = twin_rows(&alone);
         assert_eq!(twin, [false, true]);
-        let start = [0u32, 6, 12];
+        let mut start = count.clone();
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
         let mut cursor = start[..n].to_vec();
-        let (mut entry, mut slot) = (vec![-9; 12], Vec::new());
+        let (mut entry, mut slot) = (vec![-9; start[n] as usize], Vec::new());
         let mut fill = FillSink::new(
             (lo, hi),
             (&mut cursor, &start[1..]),
             &mut entry,
             &mut slot,
-            &twin,
+            (&twin, pairs),
         );
-        calls(&mut fill);
+        pair_calls(&mut fill);
         assert!(!fill.overflow);
         let csr = split_rows(&mut entry, &start, &twin, (2, 4), 8, true);
+        to_positions(&mut slot, &entry, csr.diag_cols.len() as u32);
+        (count, csr, slot)
+    }
+
+    /// Pairs take one place and one position: the pattern is that of the columns one by one,
+    /// and each pair's position is that of its first column, its second's the next one, in both
+    /// blocks, on a twin row too: the positions without pairs, one per pair.
+    #[test]
+    fn a_column_pair_takes_one_place_and_one_position() {
+        let (count, csr, slot) = pair_pattern(true);
+        // Units per row: 2 + 2 + 2 (columns: 4 + 3 + 2).
+        assert_eq!(count, [0, 6, 6]);
         // Row 2: diagonal 2, 3; off-diagonal 0, 1, 6, 7. Row 3 the same.
         assert_eq!(csr.diag_cols, [0, 1, 0, 1]);
         assert_eq!(csr.off_cols, [0, 1, 6, 7, 0, 1, 6, 7]);
         let nd = csr.diag_cols.len() as u32;
-        to_positions(&mut slot, &entry, nd);
         // In sink order, call by call and row by row: (2-3) -> 0, (6-7) -> nd + 2 in row 2,
         // the same past row 2's in row 3; (0-1) -> nd, (2) -> 0; (7) -> nd + 3, (3) -> 1.
         assert_eq!(
             slot,
             [0, nd + 2, 2, nd + 6, nd, 0, nd + 4, 2, nd + 3, 1, nd + 7, 3]
         );
+        let (count1, csr1, slot1) = pair_pattern(false);
+        assert_eq!(count1, [0, 9, 9]);
+        assert_eq!(
+            (csr1.diag_ptr, csr1.diag_cols),
+            (csr.diag_ptr, csr.diag_cols)
+        );
+        assert_eq!((csr1.off_ptr, csr1.off_cols), (csr.off_ptr, csr.off_cols));
+        // Each pair's position and the next one, in the same order: the positions one by one.
+        // Units in sink order (call by call, row 2 then row 3), pair or not.
+        let pair = [
+            true, true, true, true, true, false, true, false, false, false, false, false,
+        ];
+        let mut expanded = Vec::new();
+        for (&p, &two) in slot.iter().zip(&pair) {
+            expanded.push(p);
+            if two {
+                expanded.push(p + 1);
+            }
+        }
+        assert_eq!(expanded, slot1);
     }
 
     #[test]

@@ -23,17 +23,21 @@
 //! In a coupled scene without contact the displacement rows (u-u and u-p blocks, two thirds of
 //! the entries) are the same at every step length and in every state
 //! ([`crate::system::System::displacement_rows_constant`]). After a full assembly, a later one
-//! then zeroes and adds only the other rows (`FpFlowRows`): the kernels still make every call
-//! (the hash and the count see them all), the sink skips the kept rows and the other ranks'
-//! displacement rows, and says it reads no values of a call whose rows are all kept
-//! ([`MatSink::wants_values`]: the element stiffness is not computed). The kept rows hold the
-//! sums a full pass would make again, so the matrix is the same, bitwise. Other calls than
-//! recorded on any rank send every rank to the search, which assembles every row.
+//! then zeroes and adds only the other rows (`FpFlowRows`). The full pass records, apart, the
+//! hash and positions of the calls that are not displacement-only (`Rest`: a call some of whose
+//! rows are flow rows or another rank's); the later pass takes no displacement-only call
+//! ([`MatSink::wants_call`]: the mechanics kernel skips its u-u and u-p calls, and the sink
+//! ignores any other), checks the others against that record, skips the kept rows and the other
+//! ranks' displacement rows in them, and says it reads no values of a call whose rows are all
+//! kept ([`MatSink::wants_values`]). The kept rows hold the sums a full pass would make again, so
+//! the matrix is the same, bitwise. Other calls than recorded on any rank send every rank to the
+//! search, which assembles every row (and records the calls anew).
 //! `-fp_assembly_all_rows` assembles every row every time.
 //!
 //! Positions are per column unit ([`csr::for_each_unit`]): a pair of columns `c`, `c + 1` (a
 //! node's x and y) has one, the second value going to the next position; the search checks that
-//! the stored pattern has it there.
+//! the stored pattern has it there. `-fp_assembly_no_pairs` gives every column a position of its
+//! own (the same operators, bitwise).
 //!
 //! As for COO ([`super::coo`]), every assembly hashes the index arguments of every sink call and
 //! counts the owned entries; a mismatch with the recorded pattern searches the positions again. An
@@ -123,15 +127,42 @@ enum Mode<'a> {
     Values(&'a [u32]),
 }
 
+/// The calls of an evaluation that are not displacement-only ([`DirectSink::displacement_only`]),
+/// as a full pass records them for the passes of the flow rows alone: their hash and the
+/// positions of their owned entries, in sink order.
+struct Rest {
+    hash: u64,
+    slot: Vec<u32>,
+}
+
+impl Rest {
+    /// Nothing recorded yet (the hash of no call, as a sink starts).
+    fn new() -> Rest {
+        Rest {
+            hash: FNV_OFFSET,
+            slot: Vec::new(),
+        }
+    }
+}
+
 /// A [`MatSink`] for this rank's rows (see [`Mode`]) that keeps the other ranks' rows aside and
 /// hashes the index arguments of every call.
 struct DirectSink<'a> {
     lo: i32,
     hi: i32,
+    /// This rank's displacement rows are `lo..u_end`.
+    u_end: i32,
+    /// Only the flow rows: displacement-only calls are not taken ([`MatSink::wants_call`]) and
+    /// ignored if made; the positions are those of [`Rest`].
+    rest_only: bool,
+    /// A full pass records the [`Rest`] here.
+    rest: Option<Rest>,
     /// Owned rows `lo..keep_below` keep their values (counted and hashed, not added), and so do
     /// the other ranks' displacement rows (`dofs` says which); see [`DirectAssembly::assemble`].
     keep_below: i32,
     keep_remote: Option<&'a DofMap>,
+    /// Columns pair ([`csr::for_each_unit`]).
+    pairs: bool,
     mode: Mode<'a>,
     diag: &'a mut [f64],
     off: &'a mut [f64],
@@ -143,7 +174,7 @@ struct DirectSink<'a> {
 
 impl<'a> DirectSink<'a> {
     fn new(
-        range: (i32, i32),
+        (range, pairs): ((i32, i32), bool),
         mode: Mode<'a>,
         diag: &'a mut [f64],
         off: &'a mut [f64],
@@ -153,8 +184,12 @@ impl<'a> DirectSink<'a> {
         DirectSink {
             lo: range.0,
             hi: range.1,
+            u_end: range.0,
+            rest_only: false,
+            rest: None,
             keep_below: range.0,
             keep_remote: None,
+            pairs,
             mode,
             diag,
             off,
@@ -164,9 +199,21 @@ impl<'a> DirectSink<'a> {
             missing: 0,
         }
     }
+
+    /// A call whose rows are all this rank's displacement rows (or dropped): the u-u and u-p
+    /// element calls. The rule is the same in every pass, so the [`Rest`] a full pass records is
+    /// what a pass of the flow rows alone sees, whether its kernels skip such calls or not.
+    fn displacement_only(&self, rows: &[i32]) -> bool {
+        rows.iter()
+            .all(|&r| r < 0 || (r >= self.lo && r < self.u_end))
+    }
 }
 
 impl MatSink for DirectSink<'_> {
+    fn wants_call(&self, rows: &[i32]) -> bool {
+        !(self.rest_only && self.displacement_only(rows))
+    }
+
     /// Not for a call whose rows are all kept or dropped.
     fn wants_values(&self, rows: &[i32]) -> bool {
         rows.iter()
@@ -175,10 +222,18 @@ impl MatSink for DirectSink<'_> {
 
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
         debug_assert_eq!(rows.len() * cols.len(), vals.len());
+        let u_only = self.displacement_only(rows);
+        if u_only && self.rest_only {
+            return;
+        }
         self.hash = hash_call(self.hash, rows, cols);
+        let from = match &self.mode {
+            Mode::Search { slot, .. } => slot.len(),
+            Mode::Values(_) => self.count,
+        };
         let (lo, hi) = (self.lo, self.hi);
         // Positions per row (units of the non-negative columns, [`csr::for_each_unit`]).
-        let kept_n = csr::units(cols, (lo, hi));
+        let (kept_n, pairs) = (csr::units(cols, (lo, hi), self.pairs), self.pairs);
         let keep_below = self.keep_below;
         for_each_row(rows, cols, vals, |r, row| {
             if r < lo || r >= hi {
@@ -197,7 +252,7 @@ impl MatSink for DirectSink<'_> {
             match &mut self.mode {
                 Mode::Search { pattern, slot } => {
                     let missing = &mut self.missing;
-                    csr::for_each_unit(cols, (lo, hi), |j, pair| {
+                    csr::for_each_unit(cols, (lo, hi), pairs, |j, pair| {
                         let at = |c: i32| pattern.position(lr, c).map_or(NONE, |p| p as u32);
                         let mut p = at(cols[j]);
                         // A pair's second column right after its first (else it is not stored).
@@ -220,7 +275,7 @@ impl MatSink for DirectSink<'_> {
                     // tells): dropped. A position past both blocks adds nowhere.
                     let from = self.count - kept_n;
                     let mut at = slot.get(from..self.count).unwrap_or(&[]).iter();
-                    csr::for_each_unit(cols, (lo, hi), |j, pair| {
+                    csr::for_each_unit(cols, (lo, hi), pairs, |j, pair| {
                         if let Some(&p) = at.next() {
                             add_at(diag, off, p as usize, row[j]);
                             if pair {
@@ -231,6 +286,13 @@ impl MatSink for DirectSink<'_> {
                 }
             }
         });
+        if let (Some(rest), false) = (self.rest.as_mut(), u_only) {
+            rest.hash = hash_call(rest.hash, rows, cols);
+            rest.slot.extend_from_slice(match &self.mode {
+                Mode::Search { slot, .. } => &slot[from..],
+                Mode::Values(slot) => slot.get(from..self.count).unwrap_or(&[]),
+            });
+        }
     }
 }
 
@@ -244,6 +306,9 @@ struct Slots {
     /// start in the diagonal and the off-diagonal block's values.
     u_rows: usize,
     tail: (usize, usize),
+    /// The calls that are not displacement-only, for the passes of the flow rows alone
+    /// (recorded by the last full pass when the displacement rows are kept).
+    rest: Option<Rest>,
 }
 
 /// The fixed-stress matrix as Jacobian positions: (Jacobian position, fixed-stress position) of
@@ -280,6 +345,11 @@ pub struct DirectAssembly {
     keep_u_rows: bool,
     /// The displacement rows of the Jacobian hold the values of the current positions.
     u_rows_done: bool,
+    /// The matrix was just created on the pattern: its values are zeros.
+    zeroed: bool,
+    /// Column pairs take one place and one position ([`csr::for_each_unit`]; not with
+    /// `-fp_assembly_no_pairs`).
+    pairs: bool,
     event_flow_rows: petsc::Event,
 }
 
@@ -333,6 +403,7 @@ impl DirectAssembly {
         search_always: bool,
         first_by_set_values: bool,
         keep_u_rows: bool,
+        pairs: bool,
     ) -> petsc::Result<DirectAssembly> {
         Ok(DirectAssembly {
             slots: None,
@@ -344,6 +415,8 @@ impl DirectAssembly {
             search_always,
             keep_u_rows,
             u_rows_done: false,
+            zeroed: false,
+            pairs,
             event_flow_rows: petsc::Event::register("FpFlowRows")?,
         })
     }
@@ -370,6 +443,7 @@ impl DirectAssembly {
             &dofs.rank_offset,
             dofs.global_size(),
             &mut self.remote,
+            self.pairs,
             world,
         )
         .map_err(|e| PetscError::new(&e))?;
@@ -414,8 +488,10 @@ impl DirectAssembly {
             lens,
             u_rows,
             tail,
+            rest: None,
         });
         self.u_rows_done = false;
+        self.zeroed = true;
         self.event_pattern.end()
     }
 
@@ -445,11 +521,23 @@ impl DirectAssembly {
         }
         let system = input.system;
         let range = (system.range.0 as i32, system.range.1 as i32);
+        let pairs = self.pairs;
         let mut same = false;
+        let mut recorded = None;
         if let (Some(s), false) = (&self.slots, self.search_always) {
             // The displacement rows kept as the last assembly left them when they cannot have
-            // changed: the same sums, so the same matrix as a full pass, bitwise.
-            let keep = self.keep_u_rows && self.u_rows_done;
+            // changed: the same sums, so the same matrix as a full pass, bitwise. Only the calls
+            // that are not displacement-only are made, at the positions the last full pass
+            // recorded for them.
+            let rest = s
+                .rest
+                .as_ref()
+                .filter(|_| self.keep_u_rows && self.u_rows_done);
+            let keep = rest.is_some();
+            let (list, want) = match rest {
+                Some(r) => (&r.slot, (r.hash, r.slot.len())),
+                None => (&s.slot, (s.hash, s.slot.len())),
+            };
             let (below, from) = if keep {
                 (s.u_rows, s.tail)
             } else {
@@ -459,21 +547,31 @@ impl DirectAssembly {
                 self.event_flow_rows.begin()?;
             }
             let remote = &mut self.remote;
+            // Values just created are zeros already (`Mat::replace_storage`).
+            let zeroed = std::mem::take(&mut self.zeroed);
             let signature = jac.with_local_values(s.lens, |diag, off| {
-                diag[from.0..].fill(0.0);
-                off[from.1..].fill(0.0);
-                let mut sink = DirectSink::new(range, Mode::Values(&s.slot), diag, off, remote);
+                if !zeroed {
+                    diag[from.0..].fill(0.0);
+                    off[from.1..].fill(0.0);
+                }
+                let mut sink =
+                    DirectSink::new((range, pairs), Mode::Values(list), diag, off, remote);
+                sink.u_end = range.0 + s.u_rows as i32;
                 if keep {
                     sink.keep_below = range.0 + below as i32;
                     sink.keep_remote = Some(system.dofs);
+                    sink.rest_only = true;
+                } else if self.keep_u_rows {
+                    sink.rest = Some(Rest::new());
                 }
                 input.evaluate(&mut sink);
-                (sink.hash, sink.count)
+                (sink.hash, sink.count, sink.rest.take())
             })?;
             if keep {
                 self.event_flow_rows.end()?;
             }
-            same = signature == (s.hash, s.slot.len());
+            same = (signature.0, signature.1) == want;
+            recorded = signature.2;
             if self.keep_u_rows {
                 // Every rank keeps its displacement rows or none does: a search on one rank
                 // assembles every row, and sends the rows it makes for another rank, which must
@@ -483,9 +581,13 @@ impl DirectAssembly {
                 same = all > 0;
             }
         }
+        if let (true, Some(s), Some(r)) = (same, self.slots.as_mut(), recorded) {
+            s.rest = Some(r);
+        }
         let mut missing = 0usize;
         if !same {
             self.u_rows_done = false;
+            self.zeroed = false;
             self.event_search.begin()?;
             let pattern = jac.local_pattern()?;
             // Each stored entry is hit about twice (element blocks overlap): reserve that much
@@ -496,16 +598,22 @@ impl DirectAssembly {
                 .map_or(2 * pattern.len(), |s| s.slot.len());
             let mut slot = Vec::with_capacity(reserve);
             let remote = &mut self.remote;
-            let (hash, miss) = jac.with_local_values(pattern.lens(), |diag, off| {
+            let u_rows = system.dofs.u_range(world.rank() as usize).1;
+            let record = self.keep_u_rows;
+            let (hash, miss, rest) = jac.with_local_values(pattern.lens(), |diag, off| {
                 diag.fill(0.0);
                 off.fill(0.0);
                 let mode = Mode::Search {
                     pattern: &pattern,
                     slot: &mut slot,
                 };
-                let mut sink = DirectSink::new(range, mode, diag, off, remote);
+                let mut sink = DirectSink::new((range, pairs), mode, diag, off, remote);
+                sink.u_end = range.0 + u_rows as i32;
+                if record {
+                    sink.rest = Some(Rest::new());
+                }
                 input.evaluate(&mut sink);
-                (sink.hash, sink.missing)
+                (sink.hash, sink.missing, sink.rest.take())
             })?;
             missing = miss;
             slot.shrink_to_fit();
@@ -514,13 +622,13 @@ impl DirectAssembly {
                     self.fs = Some(fs_map(&pattern, sp, rows, system.dofs)?);
                 }
             }
-            let u_rows = system.dofs.u_range(world.rank() as usize).1;
             self.slots = Some(Slots {
                 hash,
                 slot,
                 lens: pattern.lens(),
                 u_rows,
                 tail: pattern.row_start(u_rows),
+                rest,
             });
             self.event_search.end()?;
         }

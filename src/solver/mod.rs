@@ -450,6 +450,7 @@ impl Callbacks<'_> {
             Options::has("-fp_assembly_direct_search")?,
             !first_assembly_makes_pattern()?,
             self.system.displacement_rows_constant() && !Options::has("-fp_assembly_all_rows")?,
+            !Options::has("-fp_assembly_no_pairs")?,
         )?))
     }
 
