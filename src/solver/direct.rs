@@ -27,10 +27,9 @@
 //! hash and positions of the calls that are not displacement-only (`Rest`: a call some of whose
 //! rows are flow rows or another rank's); the later pass takes no displacement-only call
 //! ([`MatSink::wants_call`]: the mechanics kernel skips its u-u and u-p calls, and the sink
-//! ignores any other), checks the others against that record, skips the kept rows and the other
-//! ranks' displacement rows in them, and says it reads no values of a call whose rows are all
-//! kept ([`MatSink::wants_values`]). The kept rows hold the sums a full pass would make again, so
-//! the matrix is the same, bitwise. Other calls than recorded on any rank send every rank to the
+//! ignores any other), checks the others against that record, and skips the kept rows and the
+//! other ranks' displacement rows in them. The kept rows hold the sums a full pass would make
+//! again, so the matrix is the same, bitwise. Other calls than recorded on any rank send every rank to the
 //! search, which assembles every row (and records the calls anew).
 //! `-fp_assembly_all_rows` assembles every row every time.
 //!
@@ -152,15 +151,14 @@ struct DirectSink<'a> {
     hi: i32,
     /// This rank's displacement rows are `lo..u_end`.
     u_end: i32,
-    /// Only the flow rows: displacement-only calls are not taken ([`MatSink::wants_call`]) and
-    /// ignored if made; the positions are those of [`Rest`].
-    rest_only: bool,
+    /// Only the flow rows (`dofs` says which of other ranks' rows are displacement rows; see
+    /// [`DirectAssembly::assemble`]): displacement-only calls are not taken
+    /// ([`MatSink::wants_call`]) and ignored if made; in the others, the owned displacement rows
+    /// `lo..u_end` keep their values (counted, not added), and so do the other ranks'
+    /// displacement rows (not sent). The positions are those of [`Rest`].
+    flow_rows: Option<&'a DofMap>,
     /// A full pass records the [`Rest`] here.
     rest: Option<Rest>,
-    /// Owned rows `lo..keep_below` keep their values (counted and hashed, not added), and so do
-    /// the other ranks' displacement rows (`dofs` says which); see [`DirectAssembly::assemble`].
-    keep_below: i32,
-    keep_remote: Option<&'a DofMap>,
     /// Columns pair ([`csr::for_each_unit`]).
     pairs: bool,
     mode: Mode<'a>,
@@ -185,10 +183,8 @@ impl<'a> DirectSink<'a> {
             lo: range.0,
             hi: range.1,
             u_end: range.0,
-            rest_only: false,
+            flow_rows: None,
             rest: None,
-            keep_below: range.0,
-            keep_remote: None,
             pairs,
             mode,
             diag,
@@ -211,19 +207,13 @@ impl<'a> DirectSink<'a> {
 
 impl MatSink for DirectSink<'_> {
     fn wants_call(&self, rows: &[i32]) -> bool {
-        !(self.rest_only && self.displacement_only(rows))
-    }
-
-    /// Not for a call whose rows are all kept or dropped.
-    fn wants_values(&self, rows: &[i32]) -> bool {
-        rows.iter()
-            .any(|&r| r >= self.keep_below || (r >= 0 && r < self.lo))
+        !(self.flow_rows.is_some() && self.displacement_only(rows))
     }
 
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
         debug_assert_eq!(rows.len() * cols.len(), vals.len());
         let u_only = self.displacement_only(rows);
-        if u_only && self.rest_only {
+        if u_only && self.flow_rows.is_some() {
             return;
         }
         self.hash = hash_call(self.hash, rows, cols);
@@ -234,10 +224,14 @@ impl MatSink for DirectSink<'_> {
         let (lo, hi) = (self.lo, self.hi);
         // Positions per row (units of the non-negative columns, [`csr::for_each_unit`]).
         let (kept_n, pairs) = (csr::units(cols, (lo, hi), self.pairs), self.pairs);
-        let keep_below = self.keep_below;
+        let keep_below = if self.flow_rows.is_some() {
+            self.u_end
+        } else {
+            lo
+        };
         for_each_row(rows, cols, vals, |r, row| {
             if r < lo || r >= hi {
-                if !self.keep_remote.is_some_and(|d| d.p_split_of_global(r) < 0) {
+                if !self.flow_rows.is_some_and(|d| d.p_split_of_global(r) < 0) {
                     self.remote.push(r, cols, row);
                 }
                 return;
@@ -273,8 +267,8 @@ impl MatSink for DirectSink<'_> {
                 Mode::Values(slot) => {
                     // Past the end of the positions (other calls than recorded, which the count
                     // tells): dropped. A position past both blocks adds nowhere.
-                    let from = self.count - kept_n;
-                    let mut at = slot.get(from..self.count).unwrap_or(&[]).iter();
+                    let first = self.count - kept_n;
+                    let mut at = slot.get(first..self.count).unwrap_or(&[]).iter();
                     csr::for_each_unit(cols, (lo, hi), pairs, |j, pair| {
                         if let Some(&p) = at.next() {
                             add_at(diag, off, p as usize, row[j]);
@@ -538,11 +532,7 @@ impl DirectAssembly {
                 Some(r) => (&r.slot, (r.hash, r.slot.len())),
                 None => (&s.slot, (s.hash, s.slot.len())),
             };
-            let (below, from) = if keep {
-                (s.u_rows, s.tail)
-            } else {
-                (0, (0, 0))
-            };
+            let from = if keep { s.tail } else { (0, 0) };
             if keep {
                 self.event_flow_rows.begin()?;
             }
@@ -558,9 +548,7 @@ impl DirectAssembly {
                     DirectSink::new((range, pairs), Mode::Values(list), diag, off, remote);
                 sink.u_end = range.0 + s.u_rows as i32;
                 if keep {
-                    sink.keep_below = range.0 + below as i32;
-                    sink.keep_remote = Some(system.dofs);
-                    sink.rest_only = true;
+                    sink.flow_rows = Some(system.dofs);
                 } else if self.keep_u_rows {
                     sink.rest = Some(Rest::new());
                 }
