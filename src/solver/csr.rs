@@ -723,33 +723,56 @@ mod tests {
         (count, alone)
     }
 
-    /// The pattern and positions of `calls` on rows 0 to 3 of 6 (one rank) as [`record`] makes
-    /// them, the rows paired or (`pair` false) not.
-    fn one_rank_pattern(calls: fn(&mut dyn MatSink), pair: bool) -> (SplitCsr, Vec<u32>) {
-        let n = 4;
-        let (mut start, alone) = count_four_rows(calls);
-        let twin = if pair {
+    /// The units per row (at `i + 1`), twin rows, pattern and positions of `calls` on rows
+    /// `lo..hi` of `ncols` (one rank) as [`record`] makes them, rows paired into twins or not
+    /// (`twins`), columns paired or not (`pairs`).
+    fn pattern_of(
+        calls: fn(&mut dyn MatSink),
+        (lo, hi): (i32, i32),
+        ncols: usize,
+        (twins, pairs): (bool, bool),
+    ) -> (Vec<u32>, Vec<bool>, SplitCsr, Vec<u32>) {
+        let n = (hi - lo) as usize;
+        let (mut count, mut alone) = (vec![0u32; n + 1], vec![0u8; n]);
+        calls(&mut CountSink {
+            lo,
+            hi,
+            count: &mut count,
+            alone: &mut alone,
+            remote: &mut Remote::default(),
+            pairs,
+        });
+        let twin = if twins {
             twin_rows(&alone)
         } else {
             vec![false; n]
         };
+        let mut start = count.clone();
         for i in 0..n {
             start[i + 1] += start[i];
         }
         let mut cursor = start[..n].to_vec();
         let (mut entry, mut slot) = (vec![-9; start[n] as usize], Vec::new());
         let mut fill = FillSink::new(
-            (0, n as i32),
+            (lo, hi),
             (&mut cursor, &start[1..]),
             &mut entry,
             &mut slot,
-            (&twin, true),
+            (&twin, pairs),
         );
         calls(&mut fill);
         assert!(!fill.overflow);
         assert_eq!(cursor, start[1..]);
-        let csr = split_rows(&mut entry, &start, &twin, (0, n), 6, true);
+        let range = (lo as usize, hi as usize);
+        let csr = split_rows(&mut entry, &start, &twin, range, ncols, true);
         to_positions(&mut slot, &entry, csr.diag_cols.len() as u32);
+        (count, twin, csr, slot)
+    }
+
+    /// The pattern and positions of `calls` on rows 0 to 3 of 6 (one rank) as [`record`] makes
+    /// them, the rows paired or (`pair` false) not.
+    fn one_rank_pattern(calls: fn(&mut dyn MatSink), pair: bool) -> (SplitCsr, Vec<u32>) {
+        let (_, _, csr, slot) = pattern_of(calls, (0, 4), 6, (pair, true));
         (csr, slot)
     }
 
@@ -839,35 +862,8 @@ mod tests {
     /// The units per row, pattern and positions of [`pair_calls`] as [`record`] makes them on one
     /// rank, columns paired or not.
     fn pair_pattern(pairs: bool) -> (Vec<u32>, SplitCsr, Vec<u32>) {
-        let (lo, hi, n) = (2, 4, 2);
-        let (mut count, mut alone) = (vec![0u32; n + 1], vec![0u8; n]);
-        pair_calls(&mut CountSink {
-            lo,
-            hi,
-            count: &mut count,
-            alone: &mut alone,
-            remote: &mut Remote::default(),
-            pairs,
-        });
-        let twin = twin_rows(&alone);
+        let (count, twin, csr, slot) = pattern_of(pair_calls, (2, 4), 8, (true, pairs));
         assert_eq!(twin, [false, true]);
-        let mut start = count.clone();
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut cursor = start[..n].to_vec();
-        let (mut entry, mut slot) = (vec![-9; start[n] as usize], Vec::new());
-        let mut fill = FillSink::new(
-            (lo, hi),
-            (&mut cursor, &start[1..]),
-            &mut entry,
-            &mut slot,
-            (&twin, pairs),
-        );
-        pair_calls(&mut fill);
-        assert!(!fill.overflow);
-        let csr = split_rows(&mut entry, &start, &twin, (2, 4), 8, true);
-        to_positions(&mut slot, &entry, csr.diag_cols.len() as u32);
         (count, csr, slot)
     }
 
