@@ -68,8 +68,32 @@ fn adjacent_cells(mesh: &Mesh) -> Vec<(u32, u32)> {
     pairs
 }
 
+/// Meshes of at least this many triangles are partitioned by groups of [`CHUNK`] cells.
+const CHUNKS_FROM: usize = 1 << 17;
+
+/// Cells per group ([`metis_cells`]): consecutive along a Hilbert curve of their centroids.
+const CHUNK: usize = 16;
+
 /// Partitions the cells into `num_ranks` parts with METIS (k-way); one rank gets everything.
+///
+/// From [`CHUNKS_FROM`] triangles on (and while every part gets at least 256 groups), METIS
+/// partitions groups of [`CHUNK`] cells that follow each other along a Hilbert curve of the cell
+/// centroids (compact patches), weighted by their cells and by the cell edges between them,
+/// instead of the cells: a graph 16 times smaller. Rank 0 runs METIS alone while every rank
+/// builds the scene, so on 1M triangles that is about 1 s of a run on 2 ranks; the edge cut grows
+/// (patch borders) but stays a small part of the edges.
 pub fn metis_cells(mesh: &Mesh, num_ranks: usize) -> Result<Vec<u32>, String> {
+    let n = mesh.triangles.len();
+    let chunk = if n >= CHUNKS_FROM && n / CHUNK >= 256 * num_ranks {
+        CHUNK
+    } else {
+        1
+    };
+    metis_cells_by(mesh, num_ranks, chunk)
+}
+
+/// [`metis_cells`] with groups of `chunk` cells (1: the cells themselves, on their dual graph).
+fn metis_cells_by(mesh: &Mesh, num_ranks: usize, chunk: usize) -> Result<Vec<u32>, String> {
     let n = mesh.triangles.len();
     if num_ranks <= 1 {
         return Ok(vec![0; n]);
@@ -79,13 +103,78 @@ pub fn metis_cells(mesh: &Mesh, num_ranks: usize) -> Result<Vec<u32>, String> {
             "the mesh has {n} triangles, fewer than the {num_ranks} MPI ranks; refine the mesh or use fewer ranks"
         ));
     }
-    let (xadj, adjncy) = dual_graph(mesh);
-    let mut part = vec![0 as metis::Idx; n];
+    let metis_error = |e: metis::Error| format!("METIS partitioning failed: {e:?}");
+    if chunk <= 1 {
+        let (xadj, adjncy) = dual_graph(mesh);
+        let mut part = vec![0 as metis::Idx; n];
+        metis::Graph::new(1, num_ranks as metis::Idx, &xadj, &adjncy)
+            .map_err(|e| format!("METIS rejected the cell graph: {e:?}"))?
+            .part_kway(&mut part)
+            .map_err(metis_error)?;
+        return Ok(part.into_iter().map(|p| p as u32).collect());
+    }
+    let group = chunk_of_cells(mesh, chunk);
+    let groups = n.div_ceil(chunk);
+    let mut vwgt = vec![0 as metis::Idx; groups];
+    for &g in &group {
+        vwgt[g as usize] += 1;
+    }
+    // Edges between groups, each with the number of cell edges it stands for.
+    let mut pairs: Vec<(u32, u32)> = adjacent_cells(mesh)
+        .into_iter()
+        .map(|(a, b)| (group[a as usize], group[b as usize]))
+        .filter(|(a, b)| a != b)
+        .flat_map(|(a, b)| [(a, b), (b, a)])
+        .collect();
+    pairs.sort_unstable();
+    let mut xadj = vec![0 as metis::Idx; groups + 1];
+    let (mut adjncy, mut adjwgt) = (Vec::new(), Vec::new());
+    for run in pairs.chunk_by(|x, y| x == y) {
+        let (a, b) = run[0];
+        xadj[a as usize + 1] += 1;
+        adjncy.push(b as metis::Idx);
+        adjwgt.push(run.len() as metis::Idx);
+    }
+    for g in 0..groups {
+        xadj[g + 1] += xadj[g];
+    }
+    let mut part = vec![0 as metis::Idx; groups];
     metis::Graph::new(1, num_ranks as metis::Idx, &xadj, &adjncy)
-        .map_err(|e| format!("METIS rejected the cell graph: {e:?}"))?
+        .map_err(|e| format!("METIS rejected the graph of cell groups: {e:?}"))?
+        .set_vwgt(&vwgt)
+        .set_adjwgt(&adjwgt)
         .part_kway(&mut part)
-        .map_err(|e| format!("METIS partitioning failed: {e:?}"))?;
-    Ok(part.into_iter().map(|p| p as u32).collect())
+        .map_err(metis_error)?;
+    Ok(group.iter().map(|&g| part[g as usize] as u32).collect())
+}
+
+/// The group of each cell: cells sorted along a Hilbert curve of their centroids (ties by
+/// index), `chunk` consecutive ones per group.
+fn chunk_of_cells(mesh: &Mesh, chunk: usize) -> Vec<u32> {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in &mesh.points {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let key = crate::mesh::mesher::hilbert_key(lo, hi);
+    let mut order: Vec<(u64, u32)> = (0..mesh.triangles.len() as u32)
+        .map(|c| {
+            let x = mesh.cell_coords(c);
+            let centroid = [
+                (x[0][0] + x[1][0] + x[2][0]) / 3.0,
+                (x[0][1] + x[1][1] + x[2][1]) / 3.0,
+            ];
+            (key(centroid), c)
+        })
+        .collect();
+    order.sort_unstable();
+    let mut group = vec![0u32; order.len()];
+    for (k, &(_, c)) in order.iter().enumerate() {
+        group[c as usize] = (k / chunk) as u32;
+    }
+    group
 }
 
 impl Partition {
@@ -185,6 +274,66 @@ mod tests {
             m.triangles.push([a, c, d]);
         }
         m
+    }
+
+    /// An nx x ny grid of unit squares, each cut into two triangles, the triangles in a scrambled
+    /// order (the groups of the chunked partition must not depend on the mesh's own order).
+    fn scrambled_grid(nx: u32, ny: u32) -> Mesh {
+        let mut m = Mesh::default();
+        for j in 0..=ny {
+            for i in 0..=nx {
+                m.points.push([i as f64, j as f64]);
+            }
+        }
+        let id = |i: u32, j: u32| i + (nx + 1) * j;
+        let mut tris = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                tris.push([a, b, c]);
+                tris.push([a, c, d]);
+            }
+        }
+        let n = tris.len();
+        // 7919 is prime and does not divide n: a permutation.
+        m.triangles = (0..n).map(|k| tris[(k * 7919) % n]).collect();
+        m
+    }
+
+    #[test]
+    fn cell_groups_partition_balanced_with_a_small_cut() {
+        let m = scrambled_grid(120, 100);
+        let n = m.triangles.len();
+        let edges = adjacent_cells(&m).len();
+        for parts in [2usize, 3, 4] {
+            let fine = metis_cells_by(&m, parts, 1).unwrap();
+            let grouped = metis_cells_by(&m, parts, CHUNK).unwrap();
+            let cut = |owner: Vec<u32>| Partition::from_cell_owner(&m, parts, owner).edge_cut(&m);
+            let mut count = vec![0usize; parts];
+            for &o in &grouped {
+                count[o as usize] += 1;
+            }
+            // METIS keeps every part within 3 % of the mean weight (a group's cells).
+            let mean = n as f64 / parts as f64;
+            for &c in &count {
+                assert!((c as f64) <= 1.03 * mean + CHUNK as f64, "{count:?}");
+                assert!((c as f64) >= 0.9 * mean, "{count:?}");
+            }
+            let (cf, cg) = (cut(fine), cut(grouped));
+            assert!(
+                cg <= 3 * cf,
+                "{parts} parts: cut {cg} by groups against {cf} by cells"
+            );
+            assert!(
+                cg * 100 <= edges,
+                "{parts} parts: cut {cg} of {edges} edges"
+            );
+        }
+        // Meshes below CHUNKS_FROM are partitioned cell by cell.
+        assert_eq!(
+            metis_cells(&m, 2).unwrap(),
+            metis_cells_by(&m, 2, 1).unwrap()
+        );
     }
 
     #[test]

@@ -900,6 +900,17 @@ pub fn mesh_polygon(spec: &MeshSpec) -> Result<Mesh, MeshError> {
     extract(&cdt, &excluded, &poly, &poly_vid, &seg_vid, spec)
 }
 
+/// The index along a Hilbert curve (of a 2^16 x 2^16 grid over the box `lo..hi`, stretched to a
+/// square) of a point in that box: sorting by it keeps points that are close in space close in
+/// the order (the mesher numbers nodes and cells this way; the partition groups cells by it).
+pub(crate) fn hilbert_key(lo: [f64; 2], hi: [f64; 2]) -> impl Fn([f64; 2]) -> u64 {
+    let ext = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(f64::MIN_POSITIVE);
+    move |p: [f64; 2]| {
+        let q = |x: f64, l: f64| (((x - l) / ext) * 65535.0).round().clamp(0.0, 65535.0) as u32;
+        hilbert_index(q(p[0], lo[0]), q(p[1], lo[1]))
+    }
+}
+
 fn extract(
     cdt: &Cdt,
     excluded: &[bool],
@@ -942,11 +953,7 @@ fn extract(
             }
         }
     }
-    let ext = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(f64::MIN_POSITIVE);
-    let key = |p: [f64; 2]| {
-        let q = |x: f64, l: f64| (((x - l) / ext) * 65535.0).round().clamp(0.0, 65535.0) as u32;
-        hilbert_index(q(p[0], lo[0]), q(p[1], lo[1]))
-    };
+    let key = hilbert_key(lo, hi);
     let mut nodes: Vec<(u64, usize)> = (0..nv)
         .filter(|&v| used[v])
         .map(|v| (key(vpos(cdt, v)), v))
