@@ -285,15 +285,7 @@ mod tests {
                 m.points.push([i as f64, j as f64]);
             }
         }
-        let id = |i: u32, j: u32| i + (nx + 1) * j;
-        let mut tris = Vec::new();
-        for j in 0..ny {
-            for i in 0..nx {
-                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-                tris.push([a, b, c]);
-                tris.push([a, c, d]);
-            }
-        }
+        let tris = crate::mesh::grid_triangles(nx, ny, |i, j| i + (nx + 1) * j);
         let n = tris.len();
         // 7919 is prime and does not divide n: a permutation.
         m.triangles = (0..n).map(|k| tris[(k * 7919) % n]).collect();

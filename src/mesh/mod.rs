@@ -118,6 +118,25 @@ impl Mesh {
     }
 }
 
+/// The triangles of an `nx` x `ny` grid of squares, each cut along its diagonal from its lower
+/// left corner into two, with the nodes numbered by `id(i, j)` (test meshes).
+#[cfg(test)]
+pub(crate) fn grid_triangles(
+    nx: u32,
+    ny: u32,
+    id: impl Fn(u32, u32) -> NodeId,
+) -> Vec<[NodeId; 3]> {
+    let mut triangles = Vec::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+    }
+    triangles
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,14 +147,7 @@ mod tests {
         // degenerate triangle (a repeated node: two incidences of one edge in one cell).
         let (nx, ny) = (7u32, 5u32);
         let id = |i: u32, j: u32| ((i + (nx + 1) * j) * 37) % ((nx + 1) * (ny + 1));
-        let mut triangles = Vec::new();
-        for j in 0..ny {
-            for i in 0..nx {
-                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-                triangles.push([a, b, c]);
-                triangles.push([a, c, d]);
-            }
-        }
+        let mut triangles = grid_triangles(nx, ny, id);
         triangles.push([3, 9, 3]);
         let mesh = Mesh {
             points: vec![[0.0, 0.0]; ((nx + 1) * (ny + 1)) as usize],
