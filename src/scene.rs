@@ -113,18 +113,6 @@ pub struct Scene {
     pub notes: Vec<String>,
 }
 
-fn bbox(mesh: &Mesh) -> ([f64; 2], [f64; 2]) {
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
-    for p in &mesh.points {
-        for d in 0..2 {
-            lo[d] = lo[d].min(p[d]);
-            hi[d] = hi[d].max(p[d]);
-        }
-    }
-    (lo, hi)
-}
-
 /// 1/M (1/Pa) of the material and fluid.
 pub fn inv_biot_modulus(case: &Case) -> Result<f64, String> {
     let m = &case.material;
@@ -151,7 +139,7 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
     } else {
         0.0
     };
-    let (lo, hi) = bbox(mesh);
+    let (lo, hi) = mesh.bounding_box();
 
     if case.exact.as_ref().map(|e| e.solution) == Some(ExactSolution::Sneddon) {
         let ok = case

@@ -5,11 +5,7 @@ use crate::mesh::{CellId, Mesh, NodeId};
 use std::collections::{HashMap, HashSet};
 
 fn centroid(mesh: &Mesh, c: CellId) -> [f64; 2] {
-    let x = mesh.cell_coords(c);
-    [
-        (x[0][0] + x[1][0] + x[2][0]) / 3.0,
-        (x[0][1] + x[1][1] + x[2][1]) / 3.0,
-    ]
+    crate::geometry::centroid(&mesh.cell_coords(c))
 }
 
 fn copy_at(mesh: &Mesh, topo: &FractureTopology, c: CellId, node: NodeId) -> Option<u32> {

@@ -57,6 +57,18 @@ impl Mesh {
     pub fn num_cells(&self) -> usize {
         self.triangles.len()
     }
+    /// The smallest box `(lo, hi)` holding every point.
+    pub fn bounding_box(&self) -> ([f64; 2], [f64; 2]) {
+        let mut lo = [f64::INFINITY; 2];
+        let mut hi = [f64::NEG_INFINITY; 2];
+        for p in &self.points {
+            for d in 0..2 {
+                lo[d] = lo[d].min(p[d]);
+                hi[d] = hi[d].max(p[d]);
+            }
+        }
+        (lo, hi)
+    }
     /// Coordinates of the three corners of triangle `c`.
     pub fn cell_coords(&self, c: CellId) -> [[f64; 2]; 3] {
         let t = self.triangles[c as usize];

@@ -302,13 +302,7 @@ pub fn install(
     let pe = |e: petsc::PetscError| e.to_string();
     let rank = world.rank() as usize;
     let size = world.size() as usize;
-    let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
-    for p in &mesh.points {
-        for c in 0..2 {
-            lo[c] = lo[c].min(p[c]);
-            hi[c] = hi[c].max(p[c]);
-        }
-    }
+    let (lo, hi) = mesh.bounding_box();
     let center = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
     let mut level = finest_level(mesh, dofs, part, rank, center);
     let gather = |n: usize| -> Vec<usize> {
