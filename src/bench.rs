@@ -28,8 +28,9 @@ const HELP: &str = "\
 fracporo bench - run a ladder of cases and write a work-precision report
 
 USAGE:
-    fracporo bench LADDER.toml [--out DIR] [--ranks N] [--quick]
-    fracporo bench --all [--benches DIR] [--report FILE] [--out DIR] [--ranks N] [--quick]
+    fracporo bench LADDER.toml [--out DIR] [--ranks N] [--repeat N] [--quick]
+    fracporo bench --all [--benches DIR] [--report FILE] [--out DIR] [--ranks N] [--repeat N]
+                   [--quick]
     fracporo bench LADDER.toml LADDER.toml ... --report FILE
     fracporo bench --triad
 
@@ -37,6 +38,9 @@ OPTIONS:
     --out DIR      Output directory (default out/bench/<ladder name>); point k runs in DIR/point_k.
                    With several ladders: ladder x.toml runs in DIR/x (default out/bench).
     --ranks N      Run every point on N MPI ranks (overrides the ladder's `ranks`).
+    --repeat N     Run every point N times, in rounds of the whole ladder; a point's figures
+                   are those of its fastest run, every run's time is in the CSV (overrides the
+                   ladder's `repeat`; run r of point k in DIR/point_k_runr).
     --quick        Only the first 2 points of each series.
     --all          Every *.toml ladder of the --benches directory (default benches), sorted.
     --report FILE  One markdown report of all the ladders run (default DIR/performance.md), with
@@ -62,14 +66,16 @@ pub struct BenchArgs {
     pub quick: bool,
     /// Rebuild the outputs from the point directories of an earlier run instead of running.
     pub reuse: bool,
+    /// Runs of every point (overrides the ladder's `repeat`).
+    pub repeat: Option<u32>,
 }
 
-/// The value of `--ranks`: a positive integer.
-fn parse_ranks(v: &str) -> Result<u32, String> {
+/// The value of `--ranks` or `--repeat`: a positive integer.
+fn parse_count(key: &str, v: &str) -> Result<u32, String> {
     v.parse()
         .ok()
         .filter(|n| *n >= 1)
-        .ok_or_else(|| format!("`--ranks {v}`: expected a positive integer"))
+        .ok_or_else(|| format!("`{key} {v}`: expected a positive integer"))
 }
 
 /// Parses the arguments after `bench`. `Ok(None)` means help was asked for.
@@ -103,11 +109,12 @@ pub fn parse_args(args: &[String]) -> Result<Option<BenchArgs>, String> {
             "--quick" => b.quick = true,
             "--reuse" => b.reuse = true,
             "--out" => b.out = Some(take()?.into()),
-            "--ranks" => b.ranks = Some(parse_ranks(&take()?)?),
+            "--ranks" => b.ranks = Some(parse_count(key, &take()?)?),
+            "--repeat" => b.repeat = Some(parse_count(key, &take()?)?),
             _ if key.starts_with('-') => {
                 return Err(format!(
-                    "unknown option `{a}` for bench (options are --out, --ranks, --quick, \
-                     --reuse, --all, --report, --benches, --triad)"
+                    "unknown option `{a}` for bench (options are --out, --ranks, --repeat, \
+                     --quick, --reuse, --all, --report, --benches, --triad)"
                 ))
             }
             _ if ladder.is_none() => ladder = Some(PathBuf::from(a)),
@@ -164,6 +171,7 @@ struct RawLadder {
     qoi_errors: Vec<String>,
     #[serde(default)]
     interleave: bool,
+    repeat: Option<i64>,
     // Defaults for every series; a ladder without [[series]] is one series made of these.
     name: Option<String>,
     recipe: Option<String>,
@@ -214,6 +222,9 @@ pub struct Ladder {
     /// the points compared across series run close together in time (on a shared machine the
     /// load drifts).
     pub interleave: bool,
+    /// Runs of every point (rounds of the whole ladder, one after the other); a point's result
+    /// is its fastest run ([`PointResult::runs`]).
+    pub repeat: u32,
     /// Every point, series after series, in file order.
     pub points: Vec<Point>,
 }
@@ -386,6 +397,15 @@ impl Ladder {
                 ));
             }
         }
+        let repeat = match raw.repeat {
+            None => 1,
+            Some(n) if (1..=100).contains(&n) => n as u32,
+            Some(n) => {
+                return Err(format!(
+                    "{file}: `repeat = {n}`: give the number of runs of every point, 1 to 100"
+                ))
+            }
+        };
         let title = raw.title.unwrap_or_else(|| {
             Path::new(file)
                 .file_stem()
@@ -397,6 +417,7 @@ impl Ladder {
             errors: raw.errors,
             qoi_errors: raw.qoi_errors,
             interleave: raw.interleave,
+            repeat,
             points,
         })
     }
@@ -563,6 +584,58 @@ pub struct PointResult {
     pub summary: Option<Summary>,
     /// What the child's stdout says (PETSc `-log_view`, `-mat_view ::ascii_info`, hypre statistics).
     pub probe: Probe,
+    /// Every run of the point, in the order they ran (one unless the ladder repeats its points);
+    /// the fields above are those of the fastest ([`fastest_run`]).
+    pub runs: Vec<Run>,
+}
+
+/// One run of a point: its directory and its own total wall time (`None`: it failed).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    pub dir: String,
+    pub wall_total_s: Option<f64>,
+}
+
+/// The directory of run `run` (0-based) of point `k`: `point_k`, then `point_k_run2`, ...
+fn run_dir(k: usize, run: u32) -> String {
+    if run == 0 {
+        format!("point_{k}")
+    } else {
+        format!("point_{k}_run{}", run + 1)
+    }
+}
+
+/// The result of a point from its runs (in the order they ran, at least one): the fastest by its
+/// own total wall time when every run succeeded, else the first that failed (its message says
+/// which run it was). Every run is listed in [`PointResult::runs`].
+fn fastest_run(runs: Vec<PointResult>) -> PointResult {
+    let list: Vec<Run> = runs
+        .iter()
+        .map(|r| Run {
+            dir: r.dir.clone(),
+            wall_total_s: r
+                .summary
+                .as_ref()
+                .filter(|_| r.ok)
+                .and_then(|s| s.wall_time_s.get("total").copied()),
+        })
+        .collect();
+    let n = runs.len();
+    let pick = match runs.iter().position(|r| !r.ok) {
+        Some(k) => k,
+        None => (0..n)
+            .min_by(|&a, &b| {
+                let t = |k: usize| list[k].wall_total_s.unwrap_or(f64::INFINITY);
+                t(a).total_cmp(&t(b))
+            })
+            .unwrap_or(0),
+    };
+    let mut r = runs.into_iter().nth(pick).expect("a point has a run");
+    if !r.ok && n > 1 {
+        r.message = format!("run {} of {n}: {}", pick + 1, r.message);
+    }
+    r.runs = list;
+    r
 }
 
 impl PointResult {
@@ -580,6 +653,7 @@ impl PointResult {
             cpu_per_rank: None,
             summary: None,
             probe: Probe::default(),
+            runs: Vec::new(),
         }
     }
 }
@@ -887,6 +961,8 @@ fn write_table(
     header.push("peak_rss_kb".into());
     header.push("cpu_s".into());
     header.push("cpu_per_rank".into());
+    header.push("runs".into());
+    header.push("wall_total_s_each_run".into());
     header.extend(PROBE_COLUMNS.iter().map(|s| s.to_string()));
     header.extend(
         probe::EVENTS
@@ -937,6 +1013,9 @@ fn write_table(
             let opt = |x: Option<f64>| x.map_or(String::new(), format_f64);
             row.push(opt(r.cpu_s));
             row.push(opt(r.cpu_per_rank));
+            row.push(r.runs.len().max(1).to_string());
+            let each: Vec<String> = r.runs.iter().map(|x| opt(x.wall_total_s)).collect();
+            row.push(each.join(";"));
             let pr = &r.probe;
             let int = |x: Option<u64>| x.map_or(String::new(), |v| v.to_string());
             row.push(pr.mat_type.clone().unwrap_or_default());
@@ -975,6 +1054,16 @@ fn write_table(
         .collect();
     let h: Vec<&str> = header.iter().map(String::as_str).collect();
     write_csv_str(path, &h, &rows)
+}
+
+/// Every run's total wall time of a point, in the order they ran ("failed" for a failed one).
+pub(crate) fn runs_text(r: &PointResult) -> String {
+    let t: Vec<String> = r
+        .runs
+        .iter()
+        .map(|x| x.wall_total_s.map_or("failed".into(), |t| format!("{t:.3}")))
+        .collect();
+    t.join(", ")
 }
 
 fn series_names(results: &[PointResult]) -> Vec<String> {
@@ -1064,6 +1153,7 @@ fn write_report(
     let failed = results.iter().filter(|r| !r.ok).count();
     let sets = set_keys(results);
     let errs = plot_keys(ladder, results);
+    let repeat = results.iter().map(|r| r.runs.len()).max().unwrap_or(1);
     let mut m = String::new();
     let _ = writeln!(m, "# {}\n", ladder.title);
     let _ = writeln!(
@@ -1099,6 +1189,9 @@ fn write_report(
         .iter()
         .map(|s| s.to_string()),
     );
+    if repeat > 1 {
+        cols.push("every run's time (s)".into());
+    }
     for e in &errs {
         cols.push(format!("`{e}`"));
         cols.push("order".into());
@@ -1139,6 +1232,9 @@ fn write_report(
             r.peak_rss_kb
                 .map_or(String::new(), |kb| format!("{:.1}", kb as f64 / 1024.0)),
         );
+        if repeat > 1 {
+            row.push(runs_text(r));
+        }
         for (j, e) in errs.iter().enumerate() {
             row.push(
                 s.and_then(|s| s.errors.get(e))
@@ -1160,6 +1256,15 @@ fn write_report(
          `%M`). `order` is the observed order against DOFs^(-1/2) with the previous point of the \
          same series.\n"
     );
+    if repeat > 1 {
+        let _ = writeln!(
+            m,
+            "Every point ran {repeat} times, in rounds of the whole ladder (point 0 to the last, \
+             then again); a row shows the fastest run (least `time`), and `every run's time` \
+             all of them in the order they ran (CSV: `wall_total_s_each_run`; run r of point k \
+             in `point_k_runr`).\n"
+        );
+    }
     let _ = writeln!(m, "## Point commands\n\n```sh");
     for r in results {
         let line = command_line("fracporo", &r.point, &out.join(&r.dir));
@@ -1174,6 +1279,8 @@ fn write_report(
 #[derive(Debug, Clone)]
 pub struct LadderRun {
     pub ladder: Ladder,
+    /// Runs of every point ([`PointResult::runs`]).
+    pub repeat: u32,
     pub out: PathBuf,
     pub results: Vec<PointResult>,
     /// Streaming bandwidth measured just before the points ran.
@@ -1290,20 +1397,28 @@ pub fn run_ladder(args: &BenchArgs) -> Result<LadderRun, i32> {
             .map_or(String::new(), |l| format!(", load average {l:.2}"))
     );
     let n = points.len();
-    let mut results = Vec::with_capacity(n);
-    for (k, p) in points.iter().enumerate() {
+    let repeat = args.repeat.unwrap_or(ladder.repeat).max(1);
+    let mut runs: Vec<Vec<PointResult>> = vec![Vec::new(); n];
+    // Rounds of the whole ladder, so that the runs of one point see the load at different times.
+    for (round, (k, p)) in (0..repeat).flat_map(|r| points.iter().enumerate().map(move |x| (r, x))) {
         let sets: Vec<String> = p.sets.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        let of = if repeat > 1 {
+            format!(" (run {} of {repeat})", round + 1)
+        } else {
+            String::new()
+        };
         eprint!(
-            "[{}/{n}] {} ({} rank(s)) {} ... ",
-            k + 1,
+            "[{}/{}] {} ({} rank(s)) {}{of} ... ",
+            round as usize * n + k + 1,
+            n * repeat as usize,
             p.series,
             p.ranks,
             sets.join(" ")
         );
         let r = if args.reuse {
-            reuse_point(p, &format!("point_{k}"), &out)
+            reuse_point(p, &run_dir(k, round), &out)
         } else {
-            run_point(&exe, p, &format!("point_{k}"), &out)
+            run_point(&exe, p, &run_dir(k, round), &out)
         };
         match (&r.summary, r.ok) {
             (Some(s), true) => {
@@ -1334,8 +1449,9 @@ pub fn run_ladder(args: &BenchArgs) -> Result<LadderRun, i32> {
             }
             _ => eprintln!("FAILED: {}", r.message),
         }
-        results.push(r);
+        runs[k].push(r);
     }
+    let mut results: Vec<PointResult> = runs.into_iter().map(fastest_run).collect();
     add_qoi_errors(&ladder, &mut results);
     let mut code = if results.iter().any(|r| !r.ok) { 1 } else { 0 };
     let csv = out.join("work_precision.csv");
@@ -1380,6 +1496,9 @@ pub fn run_ladder(args: &BenchArgs) -> Result<LadderRun, i32> {
     if let Some(r) = args.ranks {
         let _ = write!(reproduce, " --ranks {r}");
     }
+    if let Some(r) = args.repeat {
+        let _ = write!(reproduce, " --repeat {r}");
+    }
     if args.quick {
         reproduce.push_str(" --quick");
     }
@@ -1397,6 +1516,7 @@ pub fn run_ladder(args: &BenchArgs) -> Result<LadderRun, i32> {
     );
     Ok(LadderRun {
         ladder,
+        repeat,
         out,
         results,
         bandwidth: Some(bandwidth),
@@ -1471,5 +1591,81 @@ pub fn main(args: &[String]) -> i32 {
             eprintln!("error: {e}");
             2
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run_of(dir: &str, total: Option<f64>) -> PointResult {
+        let p = Point {
+            series: "s".into(),
+            index_in_series: 0,
+            case: "c.toml".into(),
+            sets: Vec::new(),
+            recipe: None,
+            ranks: 1,
+            options: Vec::new(),
+        };
+        let mut r = PointResult::new(&p, dir);
+        match total {
+            Some(t) => {
+                let mut s = Summary {
+                    status: "ok".into(),
+                    ..Default::default()
+                };
+                s.wall_time_s.insert("total".into(), t);
+                r.summary = Some(s);
+                r.ok = true;
+            }
+            None => r.message = "exit code 1: diverged".into(),
+        }
+        r
+    }
+
+    #[test]
+    fn a_point_is_its_fastest_run_or_its_first_failed_one() {
+        let r = fastest_run(vec![
+            run_of("point_3", Some(5.0)),
+            run_of("point_3_run2", Some(4.0)),
+            run_of("point_3_run3", Some(4.5)),
+        ]);
+        assert!(r.ok);
+        assert_eq!(r.dir, "point_3_run2");
+        let t: Vec<Option<f64>> = r.runs.iter().map(|x| x.wall_total_s).collect();
+        assert_eq!(t, [Some(5.0), Some(4.0), Some(4.5)]);
+        assert_eq!(runs_text(&r), "5.000, 4.000, 4.500");
+        // A failed run fails the point, whatever the others did.
+        let r = fastest_run(vec![
+            run_of("point_0", Some(1.0)),
+            run_of("point_0_run2", None),
+        ]);
+        assert!(!r.ok);
+        assert_eq!(r.dir, "point_0_run2");
+        assert_eq!(r.message, "run 2 of 2: exit code 1: diverged");
+        assert_eq!(runs_text(&r), "1.000, failed");
+        // One run: the message as it was.
+        let r = fastest_run(vec![run_of("point_0", None)]);
+        assert_eq!(r.message, "exit code 1: diverged");
+        assert_eq!(run_dir(4, 0), "point_4");
+        assert_eq!(run_dir(4, 2), "point_4_run3");
+    }
+
+    #[test]
+    fn repeat_is_a_count_of_runs() {
+        let l = Ladder::parse("case = \"c.toml\"\nsizes = [0.1]\n", "a.toml").unwrap();
+        assert_eq!(l.repeat, 1);
+        let l = Ladder::parse("case = \"c.toml\"\nrepeat = 3\nsizes = [0.1]\n", "a.toml").unwrap();
+        assert_eq!(l.repeat, 3);
+        for bad in ["0", "-2", "101"] {
+            let text = format!("case = \"c.toml\"\nrepeat = {bad}\nsizes = [0.1]\n");
+            let e = Ladder::parse(&text, "b.toml").unwrap_err();
+            assert!(e.contains("b.toml") && e.contains("repeat"), "{e}");
+        }
+        let a = parse_args(&["x.toml".into(), "--repeat=2".into()]).unwrap().unwrap();
+        assert_eq!(a.repeat, Some(2));
+        let e = parse_args(&["x.toml".into(), "--repeat".into(), "0".into()]).unwrap_err();
+        assert!(e.contains("--repeat 0"), "{e}");
     }
 }

@@ -182,6 +182,11 @@ fn ladder_input_errors_exit_2_and_name_file_and_key() {
             "steps",
         ),
         (
+            "repeat.toml",
+            Some("case = \"cases/elastic-mms.toml\"\nrepeat = 0\nsizes = [0.1]\n"),
+            "repeat",
+        ),
+        (
             "recipe.toml",
             Some("case = \"cases/elastic-mms.toml\"\nrecipe = \"petsc-options/nope.opts\"\nsizes = [0.1]\n"),
             "petsc-options/nope.opts",
@@ -204,6 +209,66 @@ fn ladder_input_errors_exit_2_and_name_file_and_key() {
     }
     let o = bench(&["--bogus"]);
     assert_eq!(o.status.code(), Some(2), "{}", show(&o));
+}
+
+/// `repeat = 2`: every point runs twice, in rounds (both directories kept), its row is its
+/// fastest run, the CSV lists both runs' times, the report's speed-up table each round's ratio.
+#[test]
+fn repeated_points_keep_every_run_and_show_the_fastest() {
+    let dir = out_dir("bench_repeat");
+    let ladder = write_ladder(
+        &dir,
+        "rep.toml",
+        "case = \"cases/elastic-mms.toml\"\ninterleave = true\nrepeat = 2\n\
+         [[series]]\nname = \"one\"\nsizes = [0.1]\n\
+         [[series]]\nname = \"two\"\nranks = 2\nsizes = [0.1]\n",
+    );
+    let perf = dir.join("perf.md");
+    let o = bench(&[
+        &ladder,
+        "--out",
+        dir.join("all").to_str().unwrap(),
+        "--report",
+        perf.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", show(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("[4/4]") && err.contains("(run 2 of 2)"), "{err}");
+    let out = dir.join("all").join("rep");
+    let (header, rows) = read_csv(&out.join("work_precision.csv"));
+    assert_eq!(rows.len(), 2, "one row per point: {rows:?}");
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(col(&header, r, "runs"), "2");
+        let each: Vec<f64> = col(&header, r, "wall_total_s_each_run")
+            .split(';')
+            .map(|t| t.parse().unwrap())
+            .collect();
+        assert_eq!(each.len(), 2, "{each:?}");
+        let total: f64 = col(&header, r, "wall_total_s").parse().unwrap();
+        assert_eq!(total, each[0].min(each[1]), "{each:?}");
+        let chosen = col(&header, r, "dir");
+        assert!(
+            chosen == format!("point_{k}") || chosen == format!("point_{k}_run2"),
+            "{chosen}"
+        );
+        for d in [format!("point_{k}"), format!("point_{k}_run2")] {
+            assert!(out.join(&d).join("summary.json").is_file(), "{d}");
+        }
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("every run's time"), "{report}");
+    assert!(report.contains("Every point ran 2 times"), "{report}");
+    // The speed-up table: the fastest runs' ratio, and each round's.
+    let perf = std::fs::read_to_string(&perf).unwrap();
+    let row = perf
+        .lines()
+        .find(|l| l.starts_with("| 0 / 1 |"))
+        .unwrap_or_else(|| panic!("no speed-up row: {perf}"));
+    assert!(perf.contains("per round |"), "{perf}");
+    let per = row.trim_end_matches(" |").rsplit(" | ").next().unwrap();
+    let ratios: Vec<f64> = per.split(", ").map(|x| x.parse().unwrap()).collect();
+    assert_eq!(ratios.len(), 2, "{row}");
+    assert!(ratios.iter().all(|r| *r > 0.0), "{row}");
 }
 
 #[test]

@@ -30,6 +30,8 @@ pub struct AllArgs {
     pub ranks: Option<u32>,
     pub quick: bool,
     pub reuse: bool,
+    /// Runs of every point (overrides each ladder's `repeat`).
+    pub repeat: Option<u32>,
 }
 
 /// Parses the arguments of a multi-ladder run (`--all`, `--report`, `--benches` or several files).
@@ -65,11 +67,12 @@ pub fn parse_all(args: &[String]) -> Result<AllArgs, String> {
             "--benches" => a.benches = take()?.into(),
             "--out" => a.out = take()?.into(),
             "--report" => report = Some(PathBuf::from(take()?)),
-            "--ranks" => a.ranks = Some(super::parse_ranks(&take()?)?),
+            "--ranks" => a.ranks = Some(super::parse_count(key, &take()?)?),
+            "--repeat" => a.repeat = Some(super::parse_count(key, &take()?)?),
             _ if key.starts_with('-') => {
                 return Err(format!(
                     "unknown option `{arg}` for bench (options are --all, --benches, --report, \
-                     --out, --ranks, --quick, --reuse, --triad)"
+                     --out, --ranks, --repeat, --quick, --reuse, --triad)"
                 ))
             }
             _ => a.ladders.push(PathBuf::from(arg)),
@@ -143,6 +146,7 @@ pub fn run_all(a: &AllArgs) -> i32 {
             ranks: a.ranks,
             quick: a.quick,
             reuse: a.reuse,
+            repeat: a.repeat,
         };
         eprintln!("bench: ladder {}", l.display());
         match run_ladder(&args) {
@@ -178,6 +182,9 @@ pub fn run_all(a: &AllArgs) -> i32 {
     );
     if let Some(r) = a.ranks {
         let _ = write!(cmd, " --ranks {r}");
+    }
+    if let Some(r) = a.repeat {
+        let _ = write!(cmd, " --repeat {r}");
     }
     if a.quick {
         cmd.push_str(" --quick");
@@ -441,17 +448,29 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
     }
     let pairs = rank_pairs(&run.results);
     if !pairs.is_empty() {
+        let each = run.repeat > 1;
         let _ = writeln!(
             m,
             "Speed-up on more ranks (same point; solver = KSPSolve + PCSetUp when `-log_view` \
-             was on, else solve + PC set-up from the summary):\n"
+             was on, else solve + PC set-up from the summary){}:\n",
+            if each {
+                format!(
+                    ". Every point ran {} times: the figures are those of each point's fastest \
+                     run, and `per round` gives the total's speed-up of the runs made one after \
+                     the other (the 1-rank point's run k against the other's run k)",
+                    run.repeat
+                )
+            } else {
+                String::new()
+            }
         );
         let _ = writeln!(
             m,
             "| points | series | cells | ranks | total 1 rank (s) | total (s) | speed-up total | \
-             solver 1 rank (s) | solver (s) | speed-up solver | assembly speed-up |"
+             solver 1 rank (s) | solver (s) | speed-up solver | assembly speed-up |{}",
+            if each { " per round |" } else { "" }
         );
-        let _ = writeln!(m, "|{}", "---|".repeat(11));
+        let _ = writeln!(m, "|{}", "---|".repeat(11 + each as usize));
         for (i, j) in pairs {
             let (a, b) = (&run.results[i], &run.results[j]);
             let ratio = |x: Option<f64>, y: Option<f64>| match (x, y) {
@@ -471,6 +490,16 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
                 opt(ratio(solver_time(a), solver_time(b)), 2),
                 opt(ratio(wall(a, "assembly"), wall(b, "assembly")), 2),
             ];
+            let mut row = row.to_vec();
+            if each {
+                let per: Vec<String> = a
+                    .runs
+                    .iter()
+                    .zip(&b.runs)
+                    .map(|(x, y)| opt(ratio(x.wall_total_s, y.wall_total_s), 2))
+                    .collect();
+                row.push(per.join(", "));
+            }
             let _ = writeln!(m, "| {} |", row.join(" | "));
         }
         let _ = writeln!(m);
