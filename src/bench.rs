@@ -1061,7 +1061,10 @@ pub(crate) fn runs_text(r: &PointResult) -> String {
     let t: Vec<String> = r
         .runs
         .iter()
-        .map(|x| x.wall_total_s.map_or("failed".into(), |t| format!("{t:.3}")))
+        .map(|x| {
+            x.wall_total_s
+                .map_or("failed".into(), |t| format!("{t:.3}"))
+        })
         .collect();
     t.join(", ")
 }
@@ -1400,7 +1403,8 @@ pub fn run_ladder(args: &BenchArgs) -> Result<LadderRun, i32> {
     let repeat = args.repeat.unwrap_or(ladder.repeat).max(1);
     let mut runs: Vec<Vec<PointResult>> = vec![Vec::new(); n];
     // Rounds of the whole ladder, so that the runs of one point see the load at different times.
-    for (round, (k, p)) in (0..repeat).flat_map(|r| points.iter().enumerate().map(move |x| (r, x))) {
+    for (round, (k, p)) in (0..repeat).flat_map(|r| points.iter().enumerate().map(move |x| (r, x)))
+    {
         let sets: Vec<String> = p.sets.iter().map(|(k, v)| format!("{k}={v}")).collect();
         let of = if repeat > 1 {
             format!(" (run {} of {repeat})", round + 1)
@@ -1663,7 +1667,9 @@ mod tests {
             let e = Ladder::parse(&text, "b.toml").unwrap_err();
             assert!(e.contains("b.toml") && e.contains("repeat"), "{e}");
         }
-        let a = parse_args(&["x.toml".into(), "--repeat=2".into()]).unwrap().unwrap();
+        let a = parse_args(&["x.toml".into(), "--repeat=2".into()])
+            .unwrap()
+            .unwrap();
         assert_eq!(a.repeat, Some(2));
         let e = parse_args(&["x.toml".into(), "--repeat".into(), "0".into()]).unwrap_err();
         assert!(e.contains("--repeat 0"), "{e}");

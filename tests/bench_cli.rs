@@ -233,7 +233,10 @@ fn repeated_points_keep_every_run_and_show_the_fastest() {
     ]);
     assert!(o.status.success(), "{}", show(&o));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("[4/4]") && err.contains("(run 2 of 2)"), "{err}");
+    assert!(
+        err.contains("[4/4]") && err.contains("(run 2 of 2)"),
+        "{err}"
+    );
     let out = dir.join("all").join("rep");
     let (header, rows) = read_csv(&out.join("work_precision.csv"));
     assert_eq!(rows.len(), 2, "one row per point: {rows:?}");

@@ -567,11 +567,12 @@ struct BlockArrays {
 }
 
 impl BlockArrays {
-    /// The block's arrays, its values in `vals` (any contents: zeroed, sized to the block).
+    /// The block's arrays, its values in `vals` (any contents: zeroed, sized to the block; a
+    /// capacity beyond the block's stays untouched).
     fn new(ptr: Vec<Int>, cols: Vec<Int>, mut vals: Vec<f64>) -> Box<BlockArrays> {
         vals.clear();
         vals.reserve_exact(cols.len());
-        super::prefault(&mut vals);
+        super::prefault_first(&mut vals, cols.len());
         vals.resize(cols.len(), 0.0);
         Box::new(BlockArrays { ptr, cols, vals })
     }

@@ -33,9 +33,17 @@ use std::ffi::CStr;
 /// (`MADV_POPULATE_WRITE`) instead of one page fault per page at first touch. Best effort:
 /// false when the kernel cannot (before Linux 5.14); the contents are unchanged.
 pub fn prefault<T: Copy>(v: &mut Vec<T>) -> bool {
-    let bytes = v.capacity() * std::mem::size_of::<T>();
-    // SAFETY: the range is `v`'s own allocation (its capacity), writable; the shim advises only
-    // the pages wholly inside it, and MADV_POPULATE_WRITE changes none of their bytes.
+    let n = v.capacity();
+    prefault_first(v, n)
+}
+
+/// [`prefault`] for the first `n` elements of `v`'s capacity only (all of it if it is smaller):
+/// the rest stays untouched, costing no memory. Pages faulted in already are left as they are.
+pub fn prefault_first<T: Copy>(v: &mut Vec<T>, n: usize) -> bool {
+    let bytes = n.min(v.capacity()) * std::mem::size_of::<T>();
+    // SAFETY: the range is the start of `v`'s own allocation (within its capacity), writable; the
+    // shim advises only the pages wholly inside it, and MADV_POPULATE_WRITE changes none of their
+    // bytes.
     unsafe { sys::fp_prefault(v.as_mut_ptr().cast(), bytes) == 0 }
 }
 

@@ -108,12 +108,16 @@ struct CountSink<'a> {
     remote: &'a mut Remote,
     /// Columns pair ([`for_each_unit`]).
     pairs: bool,
+    /// Entries (columns, not units) of the owned rows, repeated ones too: at least as many as
+    /// the rows' distinct columns.
+    values: u64,
 }
 
 impl MatSink for CountSink<'_> {
     fn add(&mut self, rows: &[i32], cols: &[i32], vals: &[f64]) {
         let (lo, hi, n) = (self.lo, self.hi, cols.len());
         let kept = units(cols, (lo, hi), self.pairs) as u32;
+        let entries = cols.iter().filter(|&&c| c >= 0).count() as u64;
         for (a, &r) in rows.iter().enumerate() {
             if r < 0 {
                 continue;
@@ -124,6 +128,7 @@ impl MatSink for CountSink<'_> {
             }
             let i = (r - lo) as usize;
             self.count[i + 1] += kept;
+            self.values += entries;
             if rows.get(a + 1) != Some(&(r + 1)) {
                 self.alone[i] |= NOT_FOLLOWED;
             }
@@ -331,17 +336,21 @@ pub fn record(
     // Entries per row (the other ranks' rows they send included), then where each row starts.
     let mut start = vec![0u32; n + 1];
     let mut alone = vec![0u8; n];
-    input.evaluate(&mut CountSink {
+    let mut counter = CountSink {
         lo: lo as i32,
         hi: hi as i32,
         count: &mut start,
         alone: &mut alone,
         remote,
         pairs,
-    });
+        values: 0,
+    };
+    input.evaluate(&mut counter);
+    let mut values = counter.values;
     let received = exchange(world, firsts, remote);
     for_each_flat_row(&received, lo as i32, |r, cs| {
         start[r + 1] += cs.len() as u32;
+        values += cs.len() as u64;
         alone[r] = NOT_FOLLOWED | NOT_PRECEDED;
     });
     let twin = twin_rows(&alone);
@@ -358,9 +367,13 @@ pub fn record(
         ));
     }
     let mut cursor = start[..n].to_vec();
-    // Entries in memory that the values of the diagonal block (no more than the entries) reuse.
-    let mut spare = vec![0.0f64; (total as usize).div_ceil(2)];
-    crate::petsc::prefault(&mut spare);
+    // Entries in memory that the values of the diagonal block reuse. Its capacity is room for as
+    // many values as the rows have entries (so it is never moved to grow): only the pages of the
+    // entries are faulted in now, those of the values past them when their number is known;
+    // capacity that is never touched costs no memory.
+    let placed = (total as usize).div_ceil(2);
+    let mut spare = vec![0.0f64; placed.max(values as usize)];
+    crate::petsc::prefault_first(&mut spare, placed);
     let entry = &mut bytemuck::cast_slice_mut::<f64, i32>(&mut spare)[..total as usize];
     for_each_flat_row(&received, lo as i32, |r, cs| {
         let c = &mut cursor[r];
@@ -391,13 +404,10 @@ pub fn record(
     }
     let csr = split_rows(entry, &start, &twin, range, ncols, world.size() > 1);
     to_positions(&mut slot, entry, csr.diag_cols.len() as u32);
-    // Room for the values, exactly (growing by the vector's rule would double the mapping). With
-    // column pairs there are fewer entries than values: the pages past them are faulted in now,
-    // in one call, rather than one by one when the values are zeroed.
-    let more = csr.diag_cols.len().saturating_sub(spare.len());
-    if more > 0 {
-        spare.reserve_exact(more);
-        crate::petsc::prefault(&mut spare);
+    // With column pairs there are fewer entries than values: the pages past them are faulted in
+    // now, in one call, rather than one by one when the values are zeroed.
+    if csr.diag_cols.len() > placed {
+        crate::petsc::prefault_first(&mut spare, csr.diag_cols.len());
     }
     Ok(Recorded {
         csr,
@@ -663,14 +673,18 @@ mod tests {
         let mut count = vec![0u32; 3];
         let mut alone = vec![0u8; 2];
         let mut remote = Remote::default();
-        calls(&mut CountSink {
+        let mut counter = CountSink {
             lo: 0,
             hi: 2,
             count: &mut count,
             alone: &mut alone,
             remote: &mut remote,
             pairs: true,
-        });
+            values: 0,
+        };
+        calls(&mut counter);
+        // Entries of the owned rows, whatever the pairs: columns 1 and 0 of row 0, 1 of row 1.
+        assert_eq!(counter.values, 3);
         assert_eq!(count, [0, 2, 1]);
         let mut kept = Vec::new();
         remote.for_each_row(|r, cols| kept.push((r, cols.collect::<Vec<_>>())));
@@ -719,6 +733,7 @@ mod tests {
             alone: &mut alone,
             remote: &mut Remote::default(),
             pairs: true,
+            values: 0,
         });
         (count, alone)
     }
@@ -741,6 +756,7 @@ mod tests {
             alone: &mut alone,
             remote: &mut Remote::default(),
             pairs,
+            values: 0,
         });
         let twin = if twins {
             twin_rows(&alone)
