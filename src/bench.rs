@@ -1439,7 +1439,8 @@ pub fn run_ladder(args: &BenchArgs) -> Result<LadderRun, i32> {
                     if errs.is_empty() { "" } else { ", " },
                     errs.join(", ")
                 );
-                for key in &ladder.errors {
+                // Once per point, not once per run.
+                for key in ladder.errors.iter().filter(|_| round == 0) {
                     let derived = key
                         .strip_suffix("_vs_finest")
                         .is_some_and(|q| ladder.qoi_errors.iter().any(|k| k == q));
