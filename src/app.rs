@@ -610,11 +610,7 @@ fn write_output(
         if !fs.p.is_empty() {
             exact_p = cells
                 .iter()
-                .map(|&c| {
-                    ex.pressure(crate::geometry::centroid(&mesh.cell_coords(c)), t)
-                        .unwrap_or(0.0)
-                        + p0
-                })
+                .map(|&c| ex.pressure(mesh.centroid(c), t).unwrap_or(0.0) + p0)
                 .collect();
         }
     }

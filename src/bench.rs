@@ -613,11 +613,7 @@ fn fastest_run(runs: Vec<PointResult>) -> PointResult {
         .iter()
         .map(|r| Run {
             dir: r.dir.clone(),
-            wall_total_s: r
-                .summary
-                .as_ref()
-                .filter(|_| r.ok)
-                .and_then(|s| s.wall_time_s.get("total").copied()),
+            wall_total_s: r.wall_s("total"),
         })
         .collect();
     let n = runs.len();
@@ -638,7 +634,20 @@ fn fastest_run(runs: Vec<PointResult>) -> PointResult {
     r
 }
 
+/// The most runs any point made (1 unless the ladder repeats its points).
+pub(crate) fn runs_per_point(results: &[PointResult]) -> usize {
+    results.iter().map(|r| r.runs.len()).max().unwrap_or(1)
+}
+
 impl PointResult {
+    /// Phase `key` of the run's own `wall_time_s` (`None` unless it succeeded).
+    pub(crate) fn wall_s(&self, key: &str) -> Option<f64> {
+        self.summary
+            .as_ref()
+            .filter(|_| self.ok)
+            .and_then(|s| s.wall_time_s.get(key).copied())
+    }
+
     /// A point that has not run (yet): failed, with no message.
     fn new(p: &Point, dir_name: &str) -> PointResult {
         PointResult {
@@ -1156,7 +1165,7 @@ fn write_report(
     let failed = results.iter().filter(|r| !r.ok).count();
     let sets = set_keys(results);
     let errs = plot_keys(ladder, results);
-    let repeat = results.iter().map(|r| r.runs.len()).max().unwrap_or(1);
+    let repeat = runs_per_point(results);
     let mut m = String::new();
     let _ = writeln!(m, "# {}\n", ladder.title);
     let _ = writeln!(
@@ -1282,8 +1291,6 @@ fn write_report(
 #[derive(Debug, Clone)]
 pub struct LadderRun {
     pub ladder: Ladder,
-    /// Runs of every point ([`PointResult::runs`]).
-    pub repeat: u32,
     pub out: PathBuf,
     pub results: Vec<PointResult>,
     /// Streaming bandwidth measured just before the points ran.
@@ -1521,7 +1528,6 @@ pub fn run_ladder(args: &BenchArgs) -> Result<LadderRun, i32> {
     );
     Ok(LadderRun {
         ladder,
-        repeat,
         out,
         results,
         bandwidth: Some(bandwidth),

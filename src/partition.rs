@@ -155,7 +155,7 @@ fn chunk_of_cells(mesh: &Mesh, chunk: usize) -> Vec<u32> {
     let (lo, hi) = mesh.bounding_box();
     let key = crate::mesh::mesher::hilbert_key(lo, hi);
     let mut order: Vec<(u64, u32)> = (0..mesh.triangles.len() as u32)
-        .map(|c| (key(crate::geometry::centroid(&mesh.cell_coords(c))), c))
+        .map(|c| (key(mesh.centroid(c)), c))
         .collect();
     order.sort_unstable();
     let mut group = vec![0u32; order.len()];

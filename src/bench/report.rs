@@ -280,15 +280,11 @@ fn rank_pairs(results: &[PointResult]) -> Vec<(usize, usize)> {
     v
 }
 
-fn wall(r: &PointResult, key: &str) -> Option<f64> {
-    ok_summary(r).and_then(|s| s.wall_time_s.get(key).copied())
-}
-
 /// Solver time: `KSPSolve` + `PCSetUp` from -log_view, else the summary's solve + set-up.
 fn solver_time(r: &PointResult) -> Option<f64> {
     match (r.probe.event("KSPSolve"), r.probe.event("PCSetUp")) {
         (Some(k), Some(p)) => Some(k.1 + p.1),
-        _ => Some(wall(r, "solve")? + wall(r, "preconditioner_setup")?),
+        _ => Some(r.wall_s("solve")? + r.wall_s("preconditioner_setup")?),
     }
 }
 
@@ -368,7 +364,7 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
         ];
         // The phases, then the total (WALL_TIME_KEYS starts with it).
         for key in WALL_TIME_KEYS[1..].iter().chain(&WALL_TIME_KEYS[..1]) {
-            row.push(opt(wall(r, key), 3));
+            row.push(opt(r.wall_s(key), 3));
         }
         row.push(opt(r.cpu_per_rank, 2));
         row.push(opt(r.peak_rss_kb.map(|kb| kb as f64 / 1024.0), 0));
@@ -448,7 +444,8 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
     }
     let pairs = rank_pairs(&run.results);
     if !pairs.is_empty() {
-        let each = run.repeat > 1;
+        let repeat = super::runs_per_point(&run.results);
+        let each = repeat > 1;
         let _ = writeln!(
             m,
             "Speed-up on more ranks (same point; solver = KSPSolve + PCSetUp when `-log_view` \
@@ -458,7 +455,7 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
                     ". Every point ran {} times: the figures are those of each point's fastest \
                      run, and `per round` gives the total's speed-up of the runs made one after \
                      the other (the 1-rank point's run k against the other's run k)",
-                    run.repeat
+                    repeat
                 )
             } else {
                 String::new()
@@ -477,20 +474,19 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
                 (Some(x), Some(y)) if y > 0.0 => Some(x / y),
                 _ => None,
             };
-            let row = [
+            let mut row = vec![
                 format!("{i} / {j}"),
                 b.point.series.clone(),
                 ok_summary(b).map_or(String::new(), |s| s.mesh.cells.to_string()),
                 b.point.ranks.to_string(),
-                opt(wall(a, "total"), 3),
-                opt(wall(b, "total"), 3),
-                opt(ratio(wall(a, "total"), wall(b, "total")), 2),
+                opt(a.wall_s("total"), 3),
+                opt(b.wall_s("total"), 3),
+                opt(ratio(a.wall_s("total"), b.wall_s("total")), 2),
                 opt(solver_time(a), 3),
                 opt(solver_time(b), 3),
                 opt(ratio(solver_time(a), solver_time(b)), 2),
-                opt(ratio(wall(a, "assembly"), wall(b, "assembly")), 2),
+                opt(ratio(a.wall_s("assembly"), b.wall_s("assembly")), 2),
             ];
-            let mut row = row.to_vec();
             if each {
                 let per: Vec<String> = a
                     .runs
@@ -588,7 +584,7 @@ fn scale_summary(m: &mut String, runs: &[LadderRun]) {
             let big = metrics(run, &run.results[last]).unwrap_or_default();
             let speed = pairs.iter().find(|(_, j)| *j == last).map(|&(i, j)| {
                 let (a, b) = (&run.results[i], &run.results[j]);
-                let t = wall(a, "total").zip(wall(b, "total")).map(|(x, y)| x / y);
+                let t = a.wall_s("total").zip(b.wall_s("total")).map(|(x, y)| x / y);
                 let sv = solver_time(a).zip(solver_time(b)).map(|(x, y)| x / y);
                 format!("{} / {}", opt(t, 2), opt(sv, 2))
             });

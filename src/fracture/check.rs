@@ -4,10 +4,6 @@ use super::{key, FractureTopology};
 use crate::mesh::{CellId, Mesh, NodeId};
 use std::collections::{HashMap, HashSet};
 
-fn centroid(mesh: &Mesh, c: CellId) -> [f64; 2] {
-    crate::geometry::centroid(&mesh.cell_coords(c))
-}
-
 fn copy_at(mesh: &Mesh, topo: &FractureTopology, c: CellId, node: NodeId) -> Option<u32> {
     let t = mesh.triangles[c as usize];
     t.iter()
@@ -283,7 +279,7 @@ pub fn check_invariants(mesh: &Mesh, topo: &FractureTopology) -> Result<(), Stri
             ));
         }
         let side = |c| {
-            let g = centroid(mesh, c);
+            let g = mesh.centroid(c);
             (g[0] - mid[0]) * n[0] + (g[1] - mid[1]) * n[1]
         };
         if side(f.plus_cell) <= 0.0 || side(minus) >= 0.0 {

@@ -69,6 +69,10 @@ impl Mesh {
         }
         (lo, hi)
     }
+    /// The centroid of triangle `c`.
+    pub fn centroid(&self, c: CellId) -> [f64; 2] {
+        crate::geometry::centroid(&self.cell_coords(c))
+    }
     /// Coordinates of the three corners of triangle `c`.
     pub fn cell_coords(&self, c: CellId) -> [[f64; 2]; 3] {
         let t = self.triangles[c as usize];
