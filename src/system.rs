@@ -13,6 +13,14 @@ use nalgebra::Matrix3;
 /// Receives additions to global vector rows (negative rows are ignored).
 pub trait VecSink {
     fn add(&mut self, rows: &[i32], vals: &[f64]);
+
+    /// Whether the sink takes the displacement rows. One that reads the flow rows alone (the
+    /// terms of the mass balance, [`crate::solver::local_mass_balance`]) says no, and the residual
+    /// then skips the mechanics: the element forces, tractions, fracture faces and point forces,
+    /// two thirds of its cost in a coupled scene. The flow rows are the same either way.
+    fn takes_displacement_rows(&self) -> bool {
+        true
+    }
 }
 
 /// Receives additions of dense blocks (row-major) to a global matrix (negative indices are ignored).
@@ -611,7 +619,11 @@ impl<'a> System<'a> {
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         let loads = &mut *guard;
-        if let Some(m) = &self.mech {
+        let mech = self
+            .mech
+            .as_ref()
+            .filter(|_| sink.takes_displacement_rows());
+        if let Some(m) = mech {
             let (b, p0) = match &self.flow {
                 Some(f) => (f.biot_coefficient, f.initial_pressure),
                 None => (0.0, 0.0),
@@ -673,13 +685,14 @@ impl<'a> System<'a> {
                 let vol = f.tpfa.cell_volumes[c as usize];
                 let (p, po) = (self.p_value(c, x), self.p_value(c, x_old));
                 let (ev, evo, b) = if coupled {
+                    // One set of P1 gradients for the strain now and at the step's start.
                     let t = &self.mesh.triangles[c as usize];
-                    let xc = self.mesh.cell_coords(c);
-                    (
-                        mechanics::volumetric_strain(&xc, &self.u_values(t, x)),
-                        mechanics::volumetric_strain(&xc, &self.u_values(t, x_old)),
-                        f.biot_coefficient,
-                    )
+                    let (_, g) = crate::geometry::p1_gradients(&self.mesh.cell_coords(c));
+                    let ev = |u: &[f64]| {
+                        let e = mechanics::strain_of_gradients(&g, &self.u_values(t, u));
+                        e[0] + e[1]
+                    };
+                    (ev(x), ev(x_old), f.biot_coefficient)
                 } else {
                     (0.0, 0.0, 0.0)
                 };
@@ -778,12 +791,11 @@ impl<'a> System<'a> {
             }
         }
         self.fracture_residual(x, x_old, step, sink)?;
+        let Some(m) = mech else { return Ok(()) };
         self.face_residual(x, sink);
-        if let Some(m) = &self.mech {
-            for &(g, fval) in &m.point_forces {
-                if g >= self.range.0 as i32 && g < self.range.1 as i32 {
-                    sink.add(&[g], &[-fval]);
-                }
+        for &(g, fval) in &m.point_forces {
+            if g >= self.range.0 as i32 && g < self.range.1 as i32 {
+                sink.add(&[g], &[-fval]);
             }
         }
         Ok(())
@@ -1739,6 +1751,51 @@ mod tests {
         assert!(p_rows_differ, "the flow rows do depend on dt");
         for dt in [10.0, 1e6] {
             assert_eq!(u_rows(dt), a, "u rows at dt = {dt} against dt = 0");
+        }
+    }
+
+    /// A sink that takes no displacement rows gets the flow rows of the residual exactly as one
+    /// that takes every row does, and no call with a displacement row (the mechanics skipped).
+    #[test]
+    fn a_sink_without_displacement_rows_gets_the_same_flow_rows() {
+        struct FlowRows {
+            r: DenseSink,
+            p0: usize,
+            u_calls: usize,
+        }
+        impl VecSink for FlowRows {
+            fn add(&mut self, rows: &[i32], vals: &[f64]) {
+                if rows.iter().any(|&r| r >= 0 && (r as usize) < self.p0) {
+                    self.u_calls += 1;
+                }
+                VecSink::add(&mut self.r, rows, vals);
+            }
+            fn takes_displacement_rows(&self) -> bool {
+                false
+            }
+        }
+        let (mesh, part, dofs) = coupled_on_one_rank();
+        let sys = system(&mesh, &dofs, &part, true, true);
+        let n = dofs.global_size();
+        let m = sys.layout.global.len();
+        let x: Vec<f64> = (0..m).map(|i| 1e-3 * (i as f64 - 4.0)).collect();
+        let x_old: Vec<f64> = x.iter().map(|v| 0.5 * v).collect();
+        let p0 = dofs.p_range(0).0;
+        for dt in [0.0, 10.0] {
+            let step = StepInfo { dt, time: 1.0 + dt };
+            let mut full = DenseSink::new_vector(n);
+            sys.residual(&x, &x_old, step, &mut full).unwrap();
+            let mut flow = FlowRows {
+                r: DenseSink::new_vector(n),
+                p0,
+                u_calls: 0,
+            };
+            sys.residual(&x, &x_old, step, &mut flow).unwrap();
+            assert_eq!(flow.u_calls, 0, "dt = {dt}");
+            assert!(full.data[..p0].iter().any(|&v| v != 0.0));
+            assert!(full.data[p0..].iter().any(|&v| v != 0.0));
+            assert!(flow.r.data[..p0].iter().all(|&v| v == 0.0));
+            assert_eq!(flow.r.data[p0..], full.data[p0..], "dt = {dt}");
         }
     }
 

@@ -195,6 +195,13 @@ fn fracture_sa_input_errors() {
     let o = run(
         1,
         &ff,
+        &out_dir("sa_bad_sweeps"),
+        &with(&["-fieldsplit_u_pc_fpsa_fine_sweeps", "0"]),
+    );
+    assert_one_line_error(&o, 1, &["-pc_fpsa_fine_sweeps"]);
+    let o = run(
+        1,
+        &ff,
         &out_dir("sa_bad_coarse"),
         &with(&["-fp_sa_max_coarse", "none"]),
     );
@@ -202,4 +209,66 @@ fn fracture_sa_input_errors() {
     let flow = repo().join("cases/fracture-parallel-flow.toml");
     let o = run(1, &flow, &out_dir("sa_flow"), &["-pc_type", "fpsa"]);
     assert_one_line_error(&o, 1, &["fpsa", "mechanics"]);
+}
+
+/// The smoother iterations of each fpsa level, from a `-ksp_view`: the finest level (the largest
+/// PCMG level number) gets `-pc_fpsa_fine_sweeps` (2 in the recipe), the coarser ones one, and
+/// the PCMG option for every level still overrides both.
+#[test]
+fn fracture_sa_smooths_twice_on_the_finest_level_once_below() {
+    let ff = repo().join("cases/four-fractures-conductive.toml");
+    let sweeps = |name: &str, extra: &[&'static str]| -> Vec<(usize, usize)> {
+        // h = 0.3: two coarse levels (h = 0.6 has one).
+        let mut args = FOUR_FRACTURES_TINY.to_vec();
+        args[1] = "mesh.size=0.3";
+        args.push("-ksp_view");
+        args.extend_from_slice(extra);
+        let o = run(1, &ff, &out_dir(name), &args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        // (level, maximum iterations) of every pre-smoother in the views, each level once.
+        let mut levels: Vec<(usize, usize)> = Vec::new();
+        let mut lines = text.lines();
+        while let Some(l) = lines.next() {
+            let Some(rest) = l.split("Down solver (pre-smoother) on level ").nth(1) else {
+                continue;
+            };
+            let level: usize = rest.split_whitespace().next().unwrap().parse().unwrap();
+            let its = lines
+                .by_ref()
+                .find_map(|l| l.split("maximum iterations=").nth(1))
+                .and_then(|r| r.split(',').next())
+                .and_then(|n| n.trim().parse().ok())
+                .expect("a smoother's maximum iterations");
+            match levels.iter().find(|(k, _)| *k == level) {
+                Some(&(_, seen)) => assert_eq!(seen, its, "level {level} in two views"),
+                None => levels.push((level, its)),
+            }
+        }
+        levels.sort();
+        levels
+    };
+    let default = sweeps("sa_sweeps_default", &[]);
+    println!("(level, smoother iterations): {default:?}");
+    assert!(
+        default.len() >= 2,
+        "two or more smoothed levels: {default:?}"
+    );
+    let (finest, below) = default.split_last().unwrap();
+    assert_eq!(finest.1, 2, "{default:?}");
+    assert!(below.iter().all(|&(_, n)| n == 1), "{default:?}");
+    let three = sweeps(
+        "sa_sweeps_three",
+        &["-fieldsplit_u_pc_fpsa_fine_sweeps", "3"],
+    );
+    assert_eq!(three.last().unwrap().1, 3, "{three:?}");
+    assert!(
+        three[..three.len() - 1].iter().all(|&(_, n)| n == 1),
+        "{three:?}"
+    );
+    let every = sweeps(
+        "sa_sweeps_every",
+        &["-fieldsplit_u_fpsa_mg_levels_ksp_max_it", "2"],
+    );
+    assert!(every.iter().all(|&(_, n)| n == 2), "{every:?}");
 }

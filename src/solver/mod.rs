@@ -86,14 +86,19 @@ impl MatSink for Mat {
     }
 }
 
-/// Adds the absolute values of residual contributions: the scale against which the local balance
-/// of each cell (accumulation, fluxes, sources) is measured.
-pub struct AbsSink<'a>(pub &'a mut Vector);
+/// Adds the absolute values of the flow rows' residual contributions, as [`LocalVecSink`] adds
+/// values: the scale against which the local balance of each cell (accumulation, fluxes,
+/// sources) is measured. It takes no displacement rows, so the residual skips the mechanics.
+struct AbsFlowSink<'a>(LocalVecSink<'a>);
 
-impl VecSink for AbsSink<'_> {
+impl VecSink for AbsFlowSink<'_> {
     fn add(&mut self, rows: &[i32], vals: &[f64]) {
-        let abs: Vec<f64> = vals.iter().map(|v| v.abs()).collect();
-        VecSink::add(self.0, rows, &abs);
+        for (&r, &v) in rows.iter().zip(vals) {
+            self.0.add_one(r, v.abs());
+        }
+    }
+    fn takes_displacement_rows(&self) -> bool {
+        false
     }
 }
 
@@ -107,17 +112,24 @@ struct LocalVecSink<'a> {
     remote: &'a mut Vec<(i32, f64)>,
 }
 
+impl LocalVecSink<'_> {
+    #[inline]
+    fn add_one(&mut self, r: i32, v: f64) {
+        if r < 0 {
+            return;
+        }
+        // Rows below `lo` wrap to large indices: outside `data` like those past its end.
+        match self.data.get_mut(r.wrapping_sub(self.lo) as u32 as usize) {
+            Some(x) => *x += v,
+            None => self.remote.push((r, v)),
+        }
+    }
+}
+
 impl VecSink for LocalVecSink<'_> {
     fn add(&mut self, rows: &[i32], vals: &[f64]) {
         for (&r, &v) in rows.iter().zip(vals) {
-            if r < 0 {
-                continue;
-            }
-            // Rows below `lo` wrap to large indices: outside `data` like those past its end.
-            match self.data.get_mut(r.wrapping_sub(self.lo) as u32 as usize) {
-                Some(x) => *x += v,
-                None => self.remote.push((r, v)),
-            }
+            self.add_one(r, v);
         }
     }
 }
@@ -171,7 +183,19 @@ pub fn local_mass_balance(
         time: step.time,
     };
     scratch.set_all(0.0)?;
-    let _ = system.residual(x_local, &step.x_old, info, &mut AbsSink(scratch));
+    let mut remote = Vec::new();
+    {
+        let (lo, _) = scratch.ownership_range()?;
+        let mut sv = scratch.view_mut()?;
+        let mut sink = AbsFlowSink(LocalVecSink {
+            lo: lo as i32,
+            data: &mut sv,
+            remote: &mut remote,
+        });
+        let _ = system.residual(x_local, &step.x_old, info, &mut sink);
+    }
+    let (rows, vals): (Vec<i32>, Vec<f64>) = remote.into_iter().unzip();
+    scratch.set_values(&rows, &vals, true)?;
     scratch.assemble()?;
     let mut jx = scratch.duplicate()?;
     jx.set_all(0.0)?;
@@ -722,5 +746,23 @@ mod tests {
         sink.add(&[11, 9], &[7.0, 8.0]);
         assert_eq!(data, [1.0, 7.0, 4.5]);
         assert_eq!(remote, [(9, 2.0), (13, 5.0), (0, 6.0), (9, 8.0)]);
+    }
+
+    /// The mass balance's sink adds sizes (|v|) the way [`LocalVecSink`] adds values, and takes
+    /// no displacement rows.
+    #[test]
+    fn abs_flow_sink_adds_sizes_and_takes_no_displacement_rows() {
+        let mut data = vec![0.0; 2];
+        let mut remote = Vec::new();
+        let mut sink = AbsFlowSink(LocalVecSink {
+            lo: 4,
+            data: &mut data,
+            remote: &mut remote,
+        });
+        assert!(!sink.takes_displacement_rows());
+        sink.add(&[4, 5, -1, 7], &[-1.0, 2.0, -3.0, -4.0]);
+        sink.add(&[5, 3], &[-0.5, 6.0]);
+        assert_eq!(data, [1.0, 2.5]);
+        assert_eq!(remote, [(7, 4.0), (3, 6.0)]);
     }
 }

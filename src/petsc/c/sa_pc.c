@@ -9,7 +9,8 @@
  * At set-up (numeric products only when the operator keeps its pattern), for k = 0, 1, ...: P_k = (I - w_k D_k^-1 A_k) T_k with w_k = omega / rho(D_k^-1 A_k)
  * (rho from a Rayleigh-quotient power iteration), A_{k+1} = P_k^T A_k P_k. The hierarchy goes to an
  * inner PCMG (options prefix <prefix>fpsa_; defaults: one symmetric SOR sweep before and after on every
- * level, LU on the coarsest, PETSc's redundant LU in parallel), so every PCMG option applies.
+ * level, -pc_fpsa_fine_sweeps on the finest, LU on the coarsest, PETSc's redundant LU in parallel), so
+ * every PCMG option applies.
  *
  * A registered PC type, like "fpframe" (frame_pc.c), so that the options database selects it for the
  * "u" split of a field split (-fieldsplit_u_pc_type fpsa) or a whole mechanics system (-pc_type fpsa). */
@@ -29,6 +30,7 @@ typedef struct {
   PC        mg;    /* the inner PCMG */
   PetscReal omega; /* prolongator smoothing weight times rho^-1; 0: unsmoothed aggregation */
   PetscInt  power; /* power iterations for rho */
+  PetscInt  fine;  /* smoother iterations on the finest level (one on the others) */
 } PC_FpSA;
 
 PetscErrorCode fp_sa_set_tentative(PetscInt n, Mat *T)
@@ -230,7 +232,7 @@ static PetscErrorCode PCSetUp_FpSA(PC pc)
     if (l == sa->nl) PetscCall(KSPSetOperators(ksp, pc->mat, pc->pmat));
     else PetscCall(KSPSetOperators(ksp, Al, Al));
     PetscCall(KSPSetType(ksp, KSPRICHARDSON));
-    PetscCall(KSPSetTolerances(ksp, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT, 1));
+    PetscCall(KSPSetTolerances(ksp, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT, l == sa->nl ? sa->fine : 1));
     PetscCall(KSPSetNormType(ksp, KSP_NORM_NONE));
     PetscCall(KSPGetPC(ksp, &spc));
     PetscCall(PCSetType(spc, PCSOR));
@@ -266,11 +268,14 @@ static PetscErrorCode PCSetFromOptions_FpSA(PC pc, PetscOptionItems *PetscOption
   PetscOptionsHeadBegin(PetscOptionsObject, "fracporo smoothed aggregation (fpsa) options");
   PetscCall(PetscOptionsReal("-pc_fpsa_omega", "prolongator smoothing weight over rho(D^-1 A); 0: plain aggregation", "", sa->omega, &sa->omega, NULL));
   PetscCall(PetscOptionsInt("-pc_fpsa_power_its", "power iterations for rho(D^-1 A)", "", sa->power, &sa->power, NULL));
+  PetscCall(PetscOptionsInt("-pc_fpsa_fine_sweeps", "smoother iterations on the finest level (one on the coarser ones; <prefix>fpsa_mg_levels_ksp_max_it sets every level)", "", sa->fine, &sa->fine, NULL));
   PetscOptionsHeadEnd();
   PetscCheck(sa->omega >= 0.0 && sa->omega < 2.0, PetscObjectComm((PetscObject)pc), PETSC_ERR_ARG_OUTOFRANGE,
              "-pc_fpsa_omega %g is outside [0, 2); give e.g. -pc_fpsa_omega 1.3333 (the default)", (double)sa->omega);
   PetscCheck(sa->power >= 1, PetscObjectComm((PetscObject)pc), PETSC_ERR_ARG_OUTOFRANGE,
              "-pc_fpsa_power_its %" PetscInt_FMT " must be at least 1; give e.g. -pc_fpsa_power_its 20 (the default)", sa->power);
+  PetscCheck(sa->fine >= 1, PetscObjectComm((PetscObject)pc), PETSC_ERR_ARG_OUTOFRANGE,
+             "-pc_fpsa_fine_sweeps %" PetscInt_FMT " must be at least 1; give e.g. -pc_fpsa_fine_sweeps 2", sa->fine);
   PetscFunctionReturn(0);
 }
 
@@ -283,8 +288,8 @@ static PetscErrorCode PCView_FpSA(PC pc, PetscViewer viewer)
   PetscFunctionBegin;
   PetscCall(PetscObjectTypeCompare((PetscObject)viewer, PETSCVIEWERASCII, &ascii));
   if (ascii) {
-    PetscCall(PetscViewerASCIIPrintf(viewer, "  smoothed aggregation on the mesh graph of the split displacement field, %" PetscInt_FMT " coarse levels, omega %g\n",
-                                     sa->nl, (double)sa->omega));
+    PetscCall(PetscViewerASCIIPrintf(viewer, "  smoothed aggregation on the mesh graph of the split displacement field, %" PetscInt_FMT " coarse levels, omega %g, %" PetscInt_FMT " smoother iterations on the finest level\n",
+                                     sa->nl, (double)sa->omega, sa->fine));
     if (sa->A) {
       for (k = 0; k <= sa->nl; k++) {
         PetscCall(MatGetSize(sa->A[k], &m, &n));
@@ -308,6 +313,7 @@ static PetscErrorCode PCCreate_FpSA(PC pc)
   PetscCall(PetscNew(&sa));
   sa->omega               = 4.0 / 3.0;
   sa->power               = 20;
+  sa->fine                = 1;
   pc->data                = (void *)sa;
   pc->ops->setup          = PCSetUp_FpSA;
   pc->ops->apply          = PCApply_FpSA;
