@@ -17,7 +17,7 @@ pub trait VecSink {
     /// Whether the sink takes the displacement rows. One that reads the flow rows alone (the
     /// terms of the mass balance, [`crate::solver::local_mass_balance`]) says no, and the residual
     /// then skips the mechanics: the element forces, tractions, fracture faces and point forces,
-    /// two thirds of its cost in a coupled scene. The flow rows are the same either way.
+    /// most of its cost in a coupled scene. The flow rows are the same either way.
     fn takes_displacement_rows(&self) -> bool {
         true
     }
