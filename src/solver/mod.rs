@@ -134,6 +134,31 @@ impl VecSink for LocalVecSink<'_> {
     }
 }
 
+/// Adds to `v` what `fill` gives a [`LocalVecSink`] on `v`'s local array: when `fill` succeeds,
+/// the other ranks' rows the sink kept go in with one `VecSetValues` (`remote` is scratch that
+/// keeps its memory between calls). `v` still needs assembling.
+fn fill_locally<E>(
+    v: &mut Vector,
+    remote: &mut Vec<(i32, f64)>,
+    fill: impl FnOnce(LocalVecSink<'_>) -> Result<(), E>,
+) -> petsc::Result<Result<(), E>> {
+    remote.clear();
+    let (lo, _) = v.ownership_range()?;
+    let filled = {
+        let mut data = v.view_mut()?;
+        fill(LocalVecSink {
+            lo: lo as i32,
+            data: &mut data,
+            remote,
+        })
+    };
+    if filled.is_ok() {
+        let (rows, vals): (Vec<i32>, Vec<f64>) = remote.iter().copied().unzip();
+        v.set_values(&rows, &vals, true)?;
+    }
+    Ok(filled)
+}
+
 /// Adds `|J_ij| |x_j|` of every Jacobian entry to row i of a vector: `(|J| |x|)_i`, the size of
 /// the change of residual i that a relative perturbation of the state by one unit round-off
 /// (times 1/eps) can cause. `x` is looked up by global column in the rank's local layout.
@@ -183,23 +208,17 @@ pub fn local_mass_balance(
         time: step.time,
     };
     scratch.set_all(0.0)?;
-    let mut remote = Vec::new();
-    {
-        let (lo, _) = scratch.ownership_range()?;
-        let mut sv = scratch.view_mut()?;
-        let mut sink = AbsFlowSink(LocalVecSink {
-            lo: lo as i32,
-            data: &mut sv,
-            remote: &mut remote,
-        });
-        let _ = system.residual(x_local, &step.x_old, info, &mut sink);
-    }
-    let (rows, vals): (Vec<i32>, Vec<f64>) = remote.into_iter().unzip();
-    scratch.set_values(&rows, &vals, true)?;
+    let _ = fill_locally(scratch, &mut Vec::new(), |sink| {
+        // A domain error leaves the sums made so far (the state is a converged one).
+        let _ = system.residual(x_local, &step.x_old, info, &mut AbsFlowSink(sink));
+        Ok::<(), ()>(())
+    })?;
     scratch.assemble()?;
-    let mut jx = scratch.duplicate()?;
-    jx.set_all(0.0)?;
-    if with_floor {
+    // |J| |x| only with the floor (`with_floor` is the same on every rank: the assembly is
+    // collective); without it Q_i is 0.
+    let jx = if with_floor {
+        let mut jx = scratch.duplicate()?;
+        jx.set_all(0.0)?;
         system.jacobian(
             x_local,
             info,
@@ -214,16 +233,20 @@ pub fn local_mass_balance(
                     .collect(),
             },
         );
-    }
-    jx.assemble()?;
+        jx.assemble()?;
+        Some(jx)
+    } else {
+        None
+    };
     let (lo, _) = f.ownership_range()?;
     let (p0, np) = system.dofs.p_range_of(system.range);
     let (f0, nf) = system.dofs.pf_range_of(system.range);
     let fv = f.view()?;
     let av = scratch.view()?;
-    let qv = jx.view()?;
+    let qv = jx.as_ref().map(|v| v.view()).transpose()?;
     for i in (p0..p0 + np).chain(f0..f0 + nf) {
-        let (r, a, q) = (fv[i - lo].abs(), av[i - lo], f64::EPSILON * qv[i - lo]);
+        let q = qv.as_ref().map_or(0.0, |q| f64::EPSILON * q[i - lo]);
+        let (r, a) = (fv[i - lo].abs(), av[i - lo]);
         mb.max_residual = mb.max_residual.max(r);
         mb.max_scale = mb.max_scale.max(a);
         if a > 0.0 {
@@ -573,29 +596,18 @@ impl SnesCallbacks for Callbacks<'_> {
         }
         f.set_all(0.0).map_err(fatal)?;
         let mut remote = std::mem::take(&mut self.remote_residual);
-        remote.clear();
         {
             let st = self.step.borrow();
-            let mut fv = f.view_mut().map_err(fatal)?;
-            let mut sink = LocalVecSink {
-                lo: self.first as i32,
-                data: &mut fv,
-                remote: &mut remote,
+            let info = StepInfo {
+                dt: st.dt,
+                time: st.time,
             };
-            self.system
-                .residual(
-                    &xl,
-                    &st.x_old,
-                    StepInfo {
-                        dt: st.dt,
-                        time: st.time,
-                    },
-                    &mut sink,
-                )
-                .map_err(|e| CallbackError::Domain(e.0))?;
+            fill_locally(f, &mut remote, |mut sink| {
+                self.system.residual(&xl, &st.x_old, info, &mut sink)
+            })
+            .map_err(fatal)?
+            .map_err(|e| CallbackError::Domain(e.0))?;
         }
-        let (rows, vals): (Vec<i32>, Vec<f64>) = remote.iter().copied().unzip();
-        f.set_values(&rows, &vals, true).map_err(fatal)?;
         self.remote_residual = remote;
         f.assemble().map_err(fatal)?;
         {
