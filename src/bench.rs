@@ -917,7 +917,7 @@ const PROBE_COLUMNS: [&str; 6] = [
 ];
 
 /// CSV columns of the derived [`Metrics`], after the bandwidth that applies to the point.
-const METRIC_COLUMNS: [&str; 10] = [
+const METRIC_COLUMNS: [&str; 15] = [
     "triad_gbs",
     "krylov_per_newton_max",
     "assembly_cells_per_s_per_core",
@@ -928,6 +928,11 @@ const METRIC_COLUMNS: [&str; 10] = [
     "ksp_solve_s",
     "solve_over_bound",
     "matmult_over_bound",
+    "kernel_bytes",
+    "kernel_s",
+    "kernel_bound_s",
+    "kernel_over_bound",
+    "kernel_share",
 ];
 
 /// Writes the CSV.
@@ -1051,6 +1056,11 @@ fn write_table(
                 m.ksp_solve_s,
                 m.solve_over_bound,
                 m.matmult_over_bound,
+                m.kernel_bytes,
+                m.kernel_s,
+                m.kernel_bound_s,
+                m.kernel_over_bound,
+                m.kernel_share,
             ] {
                 row.push(opt(v));
             }

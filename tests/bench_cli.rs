@@ -423,6 +423,11 @@ fn all_ladders_of_a_directory_make_one_report_with_solver_figures() {
             "ev_KSPSolve_s",
             "bound_s",
             "solve_over_bound",
+            "kernel_bytes",
+            "kernel_s",
+            "kernel_bound_s",
+            "kernel_over_bound",
+            "kernel_share",
             "triad_gbs",
             "cpu_s",
             "cpu_per_rank",
@@ -433,6 +438,11 @@ fn all_ladders_of_a_directory_make_one_report_with_solver_figures() {
         let its: f64 = col(&header, r, "krylov_iterations").parse().unwrap();
         let kn: f64 = col(&header, r, "krylov_per_newton_max").parse().unwrap();
         assert_eq!(kn, its, "one Newton step");
+    }
+    // On 1 rank the kernels (CG's products and vector updates) are a part of the solve.
+    for r in &rows[..2] {
+        let share: f64 = col(&header, r, "kernel_share").parse().unwrap();
+        assert!(share < 1.0, "kernels {share} of KSPSolve");
     }
     assert_eq!(col(&header, &rows[0], "mat_type"), "seqaij");
     assert_eq!(col(&header, &rows[2], "mat_type"), "mpiaij");

@@ -17,11 +17,68 @@ pub const EVENTS: [&str; 7] = [
     "FpResidual",
 ];
 
+/// How many bytes a kernel of [`KERNELS`] moves per flop PETSc logs for it, at the least.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Traffic {
+    /// A sparse-matrix kernel (product, SOR sweep, triangular solve): two flops per stored
+    /// non-zero read, the bytes per non-zero of the matrix format ([`Probe::matrix_bytes_per_flop`]).
+    Matrix,
+    /// A vector kernel: these bytes per flop (8 per double read or written).
+    Vector(f64),
+}
+
+/// The PETSc events whose memory traffic [`Probe::kernel_traffic`] counts, from their logged
+/// flops: the leaf kernels of a Krylov solve, none of which contains another logged event (so
+/// that no flop is counted twice). Left out: events around other events (`MatResidual` is a
+/// `MatMult` and a `VecAYPX`, `VecNormalize` a `VecNorm` and a `VecScale`, `KSPGMRESOrthog`,
+/// `PCApply`, `KSPSolve`), set-up products (`MatPtAP`, `MatMatMult`), kernels that log no flops
+/// (`VecCopy`, `VecSet`, the scatters) and whatever hypre does (it logs nothing to PETSc).
+/// Vector bytes per flop: `VecMDot` and `VecMAXPY` read (and write) 8 B per element per vector
+/// for 2 flops (the shared vector not counted), `VecNorm` 8 B for 2, `VecDot` 16 B for 2,
+/// `VecAXPY`, `VecAYPX` and `VecWAXPY` 24 B for 2, `VecAXPBY` 24 B for 3, `VecAXPBYCZ` 32 B for
+/// 5, `VecScale` 16 B for 1, `VecPointwiseMult` 24 B for 1.
+pub const KERNELS: [(&str, Traffic); 22] = [
+    ("MatMult", Traffic::Matrix),
+    ("MatMultAdd", Traffic::Matrix),
+    ("MatMultTranspose", Traffic::Matrix),
+    ("MatMultTransposeAdd", Traffic::Matrix),
+    ("MatSOR", Traffic::Matrix),
+    ("MatSolve", Traffic::Matrix),
+    ("MatSolveAdd", Traffic::Matrix),
+    ("MatForwardSolve", Traffic::Matrix),
+    ("MatBackwardSolve", Traffic::Matrix),
+    ("VecMDot", Traffic::Vector(4.0)),
+    ("VecMTDot", Traffic::Vector(4.0)),
+    ("VecMAXPY", Traffic::Vector(4.0)),
+    ("VecNorm", Traffic::Vector(4.0)),
+    ("VecDot", Traffic::Vector(8.0)),
+    ("VecTDot", Traffic::Vector(8.0)),
+    ("VecAXPY", Traffic::Vector(12.0)),
+    ("VecAYPX", Traffic::Vector(12.0)),
+    ("VecWAXPY", Traffic::Vector(12.0)),
+    ("VecAXPBY", Traffic::Vector(8.0)),
+    ("VecAXPBYCZ", Traffic::Vector(6.4)),
+    ("VecScale", Traffic::Vector(16.0)),
+    ("VecPointwiseMult", Traffic::Vector(24.0)),
+];
+
+/// One kernel of [`KERNELS`] in `-log_view`, summed over the stages.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Kernel {
+    pub calls: u64,
+    /// Max time over ranks (s).
+    pub seconds: f64,
+    /// Flops summed over ranks (from the `Total Mflop/s` column: 10^6 x that x the max time).
+    pub flops: f64,
+}
+
 /// Facts parsed from one run's stdout. Every field is `None` when the output did not have it.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Probe {
     /// Event name -> (calls, seconds), summed over the `-log_view` stages.
     pub events: BTreeMap<String, (u64, f64)>,
+    /// The events of [`KERNELS`] that `-log_view` printed, with their flops.
+    pub kernels: BTreeMap<String, Kernel>,
     /// The largest matrix of `-mat_view ::ascii_info`: type, rows, block size, non-zeros.
     pub mat_type: Option<String>,
     pub mat_rows: Option<u64>,
@@ -65,6 +122,18 @@ impl Probe {
                         let e = p.events.entry(f[0].to_string()).or_insert((0, 0.0));
                         e.0 += n;
                         e.1 += s;
+                    }
+                }
+                // Columns: name, count (max, ratio), time (max, ratio), flop (max, ratio),
+                // messages, lengths, reductions, 5 global and 5 stage percentages, Mflop/s.
+                if f.len() > 20 && KERNELS.iter().any(|(k, _)| *k == f[0]) {
+                    let n = f[1].parse::<u64>();
+                    let (s, mflops) = (f[3].parse::<f64>(), f[20].parse::<f64>());
+                    if let (Ok(n), Ok(s), Ok(mflops)) = (n, s, mflops) {
+                        let e = p.kernels.entry(f[0].to_string()).or_default();
+                        e.calls += n;
+                        e.seconds += s;
+                        e.flops += mflops * 1e6 * s;
                     }
                 }
             }
@@ -123,6 +192,44 @@ impl Probe {
         } else {
             12.0 * nnz + 4.0 * (rows + 1.0)
         })
+    }
+
+    /// Bytes a sparse-matrix kernel reads per logged flop (two flops per non-zero): AIJ 12 per
+    /// non-zero, 6; BAIJ with block size b, (8 + 4 / b^2) / 2. The row pointers are left out.
+    /// The format is that of the largest matrix (AIJ when `-mat_view` did not print one; the
+    /// hierarchies PETSc builds, fpsa's levels and the split blocks, are AIJ).
+    pub fn matrix_bytes_per_flop(&self) -> f64 {
+        let bs = self.mat_bs.unwrap_or(1).max(1) as f64;
+        if self.mat_type.as_deref().is_some_and(|t| t.contains("baij")) {
+            (8.0 + 4.0 / (bs * bs)) / 2.0
+        } else {
+            6.0
+        }
+    }
+
+    /// The memory traffic of the kernels of [`KERNELS`] in the whole run, a lower bound from their
+    /// logged flops ([`Traffic`]), and their time: (bytes summed over ranks, seconds summed over
+    /// the kernels, each the max over ranks). Unlike [`Probe::iteration_bytes`] this needs no model
+    /// of the preconditioner: it counts every product and sweep that was made, on every level of
+    /// a PETSc multigrid (`fpsa`, `gamg`) and in every split, and leaves out what hypre does
+    /// inside its own V-cycles. The few products of the preconditioner set-up (power iterations
+    /// for the smoothing weights, eigenvalue estimates) are in it too. None without a kernel that
+    /// logged flops.
+    pub fn kernel_traffic(&self) -> Option<(f64, f64)> {
+        let per_matrix_flop = self.matrix_bytes_per_flop();
+        let mut bytes = 0.0;
+        let mut seconds = 0.0;
+        for (name, traffic) in KERNELS {
+            if let Some(k) = self.kernels.get(name) {
+                bytes += k.flops
+                    * match traffic {
+                        Traffic::Matrix => per_matrix_flop,
+                        Traffic::Vector(b) => b,
+                    };
+                seconds += k.seconds;
+            }
+        }
+        (bytes > 0.0).then_some((bytes, seconds))
     }
 
     /// Lower bound of the bytes moved by one MatMult: the matrix, x read, y written.
@@ -232,6 +339,13 @@ pub struct Metrics {
     pub solve_over_bound: Option<f64>,
     /// Time of one MatMult over its own bandwidth bound.
     pub matmult_over_bound: Option<f64>,
+    /// The kernels' traffic ([`Probe::kernel_traffic`], bytes), their time (s), that traffic over
+    /// the bandwidth (s), the time over that bound, and the kernels' time over `KSPSolve`'s.
+    pub kernel_bytes: Option<f64>,
+    pub kernel_s: Option<f64>,
+    pub kernel_bound_s: Option<f64>,
+    pub kernel_over_bound: Option<f64>,
+    pub kernel_share: Option<f64>,
 }
 
 /// The bandwidth that applies to a run on `ranks` processes (GB/s): one thread's, or two threads'
@@ -284,6 +398,11 @@ impl Metrics {
         }
         m.iteration_bytes = probe.iteration_bytes();
         m.ksp_solve_s = probe.event("KSPSolve").map(|e| e.1);
+        if let Some((bytes, t)) = probe.kernel_traffic() {
+            m.kernel_bytes = Some(bytes);
+            m.kernel_s = Some(t);
+            m.kernel_share = m.ksp_solve_s.filter(|&k| k > 0.0).map(|k| t / k);
+        }
         if let Some(bw) = bw {
             let gbs = bandwidth_for(bw, ranks) * 1e9;
             m.bound_s = m
@@ -293,6 +412,11 @@ impl Metrics {
                 (Some(t), Some(b)) if b > 0.0 => Some(t / b),
                 _ => None,
             };
+            if let (Some(b), Some(t)) = (m.kernel_bytes, m.kernel_s) {
+                let bound = b / gbs;
+                m.kernel_bound_s = Some(bound);
+                m.kernel_over_bound = Some(t / bound);
+            }
             if let (Some((n, t)), Some(b)) = (probe.event("MatMult"), probe.matmult_bytes()) {
                 if n > 0 && b > 0.0 {
                     m.matmult_over_bound = Some(t / n as f64 / (b / gbs));
@@ -392,6 +516,69 @@ MatMult                2 1.0 1.0e-02 1.0 3.83e+07 1.0 0.0e+00 0.0e+00 0.0e+00  3
         assert!(Probe::parse("nothing here").matrix_bytes().is_none());
         // No hypre complexities (fpsa, or no print_statistics): no iteration bound.
         assert!(p.iteration_bytes().is_none());
+    }
+
+    /// The kernels' traffic from their logged flops (the `Total Mflop/s` column times the max
+    /// time, summed over stages), AIJ and BAIJ; events around other events are not counted.
+    #[test]
+    fn kernel_traffic_from_logged_flops() {
+        let line = |name: &str, calls: u32, secs: f64, mflops: u32| {
+            format!(
+                "{name:<22}{calls:>3} 1.0 {secs:.4e} 1.0 1.00e+09 1.0 0.0e+00 0.0e+00 0.0e+00  \
+                 3  4  0  0  0   3  4  0  0  0 {mflops:>5}\n"
+            )
+        };
+        let mut log = String::from("Event                Count      Time (sec)     Flop\n");
+        log += "--- Event Stage 3: Solve\n";
+        log += &line("MatMult", 10, 2.0, 1000); // 2e9 flops
+        log += &line("MatSOR", 20, 4.0, 500); // 2e9 flops
+        log += &line("MatResidual", 10, 3.0, 1000); // around MatMult: not counted
+        log += &line("VecMDot", 5, 0.5, 2000); // 1e9 flops
+        log += &line("VecScale", 5, 0.1, 1000); // 1e8 flops
+        log += "--- Event Stage 4: Output\n";
+        log += &line("MatMult", 2, 1.0, 1000); // 1e9 flops
+        log += &line("KSPSolve", 1, 20.0, 700);
+        let p = Probe::parse(&log);
+        assert_eq!(
+            p.kernels.get("MatMult"),
+            Some(&Kernel {
+                calls: 12,
+                seconds: 3.0,
+                flops: 3e9
+            })
+        );
+        assert!(!p.kernels.contains_key("MatResidual"));
+        let (bytes, secs) = p.kernel_traffic().unwrap();
+        let expect = 6.0 * (3e9 + 2e9) + 4.0 * 1e9 + 16.0 * 1e8;
+        assert!((bytes - expect).abs() < 1e-9 * expect, "{bytes} {expect}");
+        assert!((secs - 7.6).abs() < 1e-12, "{secs}");
+        // BAIJ with block size 2: 9 B per non-zero, 4.5 per flop.
+        let baij = Probe {
+            mat_type: Some("mpibaij".into()),
+            mat_bs: Some(2),
+            ..p.clone()
+        };
+        let expect = 4.5 * 5e9 + 4.0 * 1e9 + 16.0 * 1e8;
+        let (bytes, _) = baij.kernel_traffic().unwrap();
+        assert!((bytes - expect).abs() < 1e-9 * expect, "{bytes} {expect}");
+        // The metrics: over 10 GB/s; the share of KSPSolve (20 s; not a kernel).
+        let s = crate::output::summary::Summary::default();
+        let bw = Bandwidth {
+            one: 10.0,
+            two: 20.0,
+            load: None,
+        };
+        let m = Metrics::of(&s, &Probe::parse(&log), None, Some(&bw));
+        let bytes = 6.0 * 5e9 + 4.0 * 1e9 + 16.0 * 1e8;
+        let close = |a: Option<f64>, b: f64| (a.unwrap() - b).abs() < 1e-9 * b.abs();
+        assert!(close(m.kernel_bytes, bytes));
+        assert!(close(m.kernel_s, 7.6));
+        assert!(close(m.kernel_bound_s, bytes / 10e9));
+        assert!(close(m.kernel_over_bound, 7.6 / (bytes / 10e9)));
+        assert!(close(m.kernel_share, 7.6 / 20.0));
+        // No kernel with flops: nothing.
+        let none = Probe::parse(&line("FpJacobian", 1, 1.0, 0));
+        assert_eq!(none.kernel_traffic(), None);
     }
 
     #[test]

@@ -397,16 +397,24 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
              bandwidth for 2 ranks); `solve / bound` = KSPSolve time over it; `MatMult / bound` = \
              one MatMult's time over (matrix + 2 vectors) / bandwidth. Empty where the point did not \
              print the input (no bound without hypre's statistics, e.g. for `fpsa`; for a field \
-             split it is a rough figure from the whole matrix and the \"u\" hierarchy).\n"
+             split it is a rough figure from the whole matrix and the \"u\" hierarchy). Kernels: \
+             every matrix product, SOR sweep and triangular solve and the vector kernels PETSc \
+             logged (MatMult, MatMultAdd, MatMultTranspose, MatSOR, MatSolve, VecMDot, VecMAXPY, \
+             VecNorm, ...; not the events around them), their bytes from their logged flops (AIJ \
+             6 B per flop, BAIJ (8 + 4 / bs^2) / 2; vectors 4 to 24 B per flop by kernel), a lower \
+             bound that needs no model of the preconditioner and covers fpsa's levels and every \
+             split; hypre's own V-cycles are outside it (`kernels / KSPSolve` says how much of the \
+             solve the kernels are). `kernels / bound` = their time over bytes / bandwidth.\n"
         );
         let _ = writeln!(
             m,
             "| # | series | ranks | cells | matrix | non-zeros | AMG op./cycle complexity | \
              assembly (M tri/s/core) | values only (M tri/s/core) | peak MB per M DOFs | \
              MB per iteration | Krylov its | bound (s) | KSPSolve (s) | solve / bound | \
-             MatMult / bound |"
+             MatMult / bound | kernels: GB | kernels (s) | kernel bound (s) | kernels / bound | \
+             kernels / KSPSolve |"
         );
-        let _ = writeln!(m, "|{}", "---|".repeat(16));
+        let _ = writeln!(m, "|{}", "---|".repeat(21));
         for &k in &probed {
             let r = &run.results[k];
             let s = ok_summary(r).expect("probed points are ok");
@@ -437,6 +445,11 @@ fn ladder_section(m: &mut String, run: &LadderRun, img_dir: &Path, img_rel: &str
                 opt(mt.ksp_solve_s, 3),
                 opt(mt.solve_over_bound, 1),
                 opt(mt.matmult_over_bound, 2),
+                opt(mt.kernel_bytes.map(|b| b / 1e9), 1),
+                opt(mt.kernel_s, 3),
+                opt(mt.kernel_bound_s, 3),
+                opt(mt.kernel_over_bound, 2),
+                opt(mt.kernel_share, 2),
             ];
             let _ = writeln!(m, "| {} |", row.join(" | "));
         }
@@ -598,6 +611,7 @@ fn scale_summary(m: &mut String, runs: &[LadderRun]) {
                 opt(big.values_cells_per_s_per_core.map(|x| x / 1e6), 2),
                 opt(big.rss_mb_per_mdof, 0),
                 opt(big.solve_over_bound, 1),
+                opt(big.kernel_over_bound, 2),
                 speed.unwrap_or_default(),
             ]);
         }
@@ -608,7 +622,7 @@ fn scale_summary(m: &mut String, runs: &[LadderRun]) {
     let _ = writeln!(
         m,
         "## Scale summary\n\nPer series of the scale ladders (those run with `-log_view`); the last \
-         five columns are at the series' largest mesh. Targets (issue 6): Krylov iterations per \
+         six columns are at the series' largest mesh. Targets (issue 6): Krylov iterations per \
          Newton step at most 25 and independent of the mesh from 10 thousand to 1 million \
          triangles; assembly at least 1 million triangles per second per core (per Jacobian, \
          and without the first one's pattern: values only); 2 ranks at least \
@@ -618,10 +632,10 @@ fn scale_summary(m: &mut String, runs: &[LadderRun]) {
     let _ = writeln!(
         m,
         "| ladder | series | ranks | triangles | Krylov/Newton (max) | assembly (M tri/s/core) \
-         | values only (M tri/s/core) | peak MB per M DOFs | solve / bandwidth bound | speed-up \
-         vs 1 rank (total / solver) |"
+         | values only (M tri/s/core) | peak MB per M DOFs | solve / bandwidth bound | kernels \
+         / bandwidth bound | speed-up vs 1 rank (total / solver) |"
     );
-    let _ = writeln!(m, "|{}", "---|".repeat(10));
+    let _ = writeln!(m, "|{}", "---|".repeat(11));
     for r in rows {
         let _ = writeln!(m, "| {} |", r.join(" | "));
     }
