@@ -116,20 +116,24 @@ impl Probe {
                 in_log = true;
             }
             if in_log {
+                // Columns: name, count (max, ratio), time (max, ratio), flop (max, ratio),
+                // messages, lengths, reductions, 5 global and 5 stage percentages, Mflop/s.
                 let f: Vec<&str> = t.split_whitespace().collect();
-                if f.len() > 4 && EVENTS.contains(&f[0]) {
-                    if let (Ok(n), Ok(s)) = (f[1].parse::<u64>(), f[3].parse::<f64>()) {
+                let counted = (f.len() > 4)
+                    .then(|| (f[1].parse::<u64>(), f[3].parse::<f64>()))
+                    .and_then(|(n, s)| Some((n.ok()?, s.ok()?)));
+                if let Some((n, s)) = counted {
+                    if EVENTS.contains(&f[0]) {
                         let e = p.events.entry(f[0].to_string()).or_insert((0, 0.0));
                         e.0 += n;
                         e.1 += s;
                     }
-                }
-                // Columns: name, count (max, ratio), time (max, ratio), flop (max, ratio),
-                // messages, lengths, reductions, 5 global and 5 stage percentages, Mflop/s.
-                if f.len() > 20 && KERNELS.iter().any(|(k, _)| *k == f[0]) {
-                    let n = f[1].parse::<u64>();
-                    let (s, mflops) = (f[3].parse::<f64>(), f[20].parse::<f64>());
-                    if let (Ok(n), Ok(s), Ok(mflops)) = (n, s, mflops) {
+                    let kernel = KERNELS.iter().any(|(k, _)| *k == f[0]);
+                    let mflops = f
+                        .get(20)
+                        .filter(|_| kernel)
+                        .and_then(|v| v.parse::<f64>().ok());
+                    if let Some(mflops) = mflops {
                         let e = p.kernels.entry(f[0].to_string()).or_default();
                         e.calls += n;
                         e.seconds += s;
@@ -185,26 +189,32 @@ impl Probe {
     /// pointers.
     pub fn matrix_bytes(&self) -> Option<f64> {
         let (nnz, rows) = (self.mat_nonzeros? as f64, self.mat_rows? as f64);
-        let bs = self.mat_bs.unwrap_or(1).max(1) as f64;
-        let blocked = self.mat_type.as_deref().is_some_and(|t| t.contains("baij"));
-        Some(if blocked {
-            8.0 * nnz + 4.0 * nnz / (bs * bs) + 4.0 * (rows / bs + 1.0)
-        } else {
-            12.0 * nnz + 4.0 * (rows + 1.0)
-        })
+        let bs = self.baij_block_size().unwrap_or(1.0);
+        Some(nnz * self.nonzero_bytes() + 4.0 * (rows / bs + 1.0))
     }
 
-    /// Bytes a sparse-matrix kernel reads per logged flop (two flops per non-zero): AIJ 12 per
-    /// non-zero, 6; BAIJ with block size b, (8 + 4 / b^2) / 2. The row pointers are left out.
-    /// The format is that of the largest matrix (AIJ when `-mat_view` did not print one; the
-    /// hierarchies PETSc builds, fpsa's levels and the split blocks, are AIJ).
-    pub fn matrix_bytes_per_flop(&self) -> f64 {
-        let bs = self.mat_bs.unwrap_or(1).max(1) as f64;
-        if self.mat_type.as_deref().is_some_and(|t| t.contains("baij")) {
-            (8.0 + 4.0 / (bs * bs)) / 2.0
-        } else {
-            6.0
+    /// The block size of the largest matrix when it is BAIJ (`None` for AIJ, or without
+    /// `-mat_view`).
+    fn baij_block_size(&self) -> Option<f64> {
+        let blocked = self.mat_type.as_deref().is_some_and(|t| t.contains("baij"));
+        blocked.then(|| self.mat_bs.unwrap_or(1).max(1) as f64)
+    }
+
+    /// Bytes per stored non-zero of the largest matrix's format: AIJ 12 (value and column index);
+    /// BAIJ with block size b, 8 plus a 4-byte block index per b^2 non-zeros.
+    fn nonzero_bytes(&self) -> f64 {
+        match self.baij_block_size() {
+            Some(b) => 8.0 + 4.0 / (b * b),
+            None => 12.0,
         }
+    }
+
+    /// Bytes a sparse-matrix kernel reads per logged flop (two flops per non-zero): AIJ 6; BAIJ
+    /// with block size b, (8 + 4 / b^2) / 2. The row pointers are left out. The format is that of
+    /// the largest matrix (AIJ when `-mat_view` did not print one; the hierarchies PETSc builds,
+    /// fpsa's levels and the split blocks, are AIJ).
+    pub fn matrix_bytes_per_flop(&self) -> f64 {
+        self.nonzero_bytes() / 2.0
     }
 
     /// The memory traffic of the kernels of [`KERNELS`] in the whole run, a lower bound from their
