@@ -110,7 +110,7 @@ fn write_msh41(mesh: &Mesh, fracture_names: &[&str]) -> String {
 fn parallel_flow_msh() -> String {
     let case = fracporo::case::load(&repo().join("cases/fracture-parallel-flow.toml"), &[])
         .expect("case loads");
-    let mesh = fracporo::app::build_mesh(&case).expect("mesh");
+    let mesh = fracporo::mesh::build_mesh(&case).expect("mesh");
     write_msh41(&mesh, &["f"])
 }
 

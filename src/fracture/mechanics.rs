@@ -299,7 +299,7 @@ steps = 1
     #[test]
     fn stabilization_stays_on_with_fractures() {
         let case = crate::case::from_str(CASE, "stab.toml", &[]).expect("case");
-        let mesh = crate::app::build_mesh(&case).expect("mesh");
+        let mesh = crate::mesh::build_mesh(&case).expect("mesh");
         let flow = crate::scene::build(&case, &mesh)
             .expect("scene")
             .flow
@@ -326,7 +326,7 @@ steps = 1
 
     fn one_rank(text: &str) -> (OneRank, Physics) {
         let case = crate::case::from_str(text, "fd.toml", &[]).expect("case");
-        let mesh = crate::app::build_mesh(&case).expect("mesh");
+        let mesh = crate::mesh::build_mesh(&case).expect("mesh");
         let scene = crate::scene::build(&case, &mesh).expect("scene");
         let (mut mech, flow, mut plates) = (scene.mech.unwrap(), scene.flow, scene.plates);
         let mut split = build_split(&case, &mesh, &mut mech, &mut plates, flow.as_ref()).unwrap();

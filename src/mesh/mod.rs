@@ -3,6 +3,7 @@
 //! The mesh is *replicated*: every MPI rank builds (or reads) the same mesh deterministically, then
 //! the partitioner decides which rank owns which triangle. Topology here knows no PETSc and no MPI.
 
+pub mod from_case;
 pub mod gmsh;
 pub mod locate;
 pub mod mesher;
@@ -47,6 +48,7 @@ pub struct Mesh {
 }
 
 /// Errors of mesh generation and mesh import.
+pub use from_case::build_mesh;
 pub use locate::CellLocator;
 pub use mesher::MeshError;
 

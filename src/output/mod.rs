@@ -1,14 +1,23 @@
-//! Output: VTK XML files (.vtu, .pvd), run summaries (JSON), CSV tables and PNG line plots.
+//! Output: VTK XML files (.vtu, .pvtu, .pvd), run summaries (JSON), CSV tables and PNG line plots.
 //!
-//! Nothing here knows about PETSc or MPI: the caller decides which rank writes what (on several
-//! ranks every rank writes its piece of the grid and rank 0 the .pvtu index, the fracture file and
-//! the .pvd). Every file is written atomically (temporary file in the same directory, fsync,
-//! rename), so a reader or a crashed run never sees a half-written file.
+//! - The formats (`vtu`, `pvd`, `csv`, `plot`, `summary`, `atomic`) know nothing of PETSc or MPI.
+//! - `fields` gathers a state from the distributed vector into mesh-ordered arrays (collective).
+//! - `snapshot` writes one output time of a run: on several ranks every rank writes its piece of
+//!   the grid and rank 0 the .pvtu index, the fracture file (`fracture_vtu`), the line samples
+//!   (`line_sample`) and the .pvd; all ranks agree on success (collective).
+//!
+//! Every file is written atomically (temporary file in the same directory, fsync, rename), so a
+//! reader or a crashed run never sees a half-written file. A new output format goes here: a writer
+//! of the format beside `vtu.rs`, called from `snapshot.rs`.
 
 pub mod atomic;
 pub mod csv;
+pub mod fields;
+pub mod fracture_vtu;
+pub mod line_sample;
 pub mod plot;
 pub mod pvd;
+pub mod snapshot;
 pub mod summary;
 pub mod vtu;
 

@@ -13,6 +13,11 @@ use std::time::Instant;
 pub mod coo;
 mod csr;
 pub mod direct;
+pub mod preallocation;
+pub mod recipes;
+pub mod setup;
+
+pub use setup::Solver;
 
 /// Built-in solver recipes (the files in `petsc-options/`, embedded so the binary works from any
 /// directory). They are applied as defaults: command-line options and `-options_file` win.

@@ -1,6 +1,10 @@
 //! From a validated case and its mesh to the discrete scene: which physics, the mechanics and flow
 //! data of [`crate::system`], rigid plates and the exact solution. No PETSc, no MPI.
 
+mod discretization;
+
+pub use discretization::{Discretization, Physics};
+
 use crate::analytic::elastic_mms::ElasticMms;
 use crate::analytic::linear_patch::LinearPatch;
 use crate::analytic::mandel::{Mandel, MandelParams};

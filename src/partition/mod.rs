@@ -3,7 +3,12 @@
 //! Triangles are partitioned on their dual graph (two triangles adjacent when they share an edge).
 //! A node belongs to the lowest rank among the triangles around it. Entities are then renumbered so
 //! that each rank owns a contiguous range, in the original order within a rank: the numbering (and so
-//! the DOF layout) depends only on the partition vector, which rank 0 computes and broadcasts.
+//! the DOF layout) depends only on the partition vector, which rank 0 computes and broadcasts
+//! ([`distribute`], the only collective function here).
+
+mod distribute;
+
+pub use distribute::distribute;
 
 use crate::mesh::Mesh;
 
