@@ -2,21 +2,21 @@
 //! data of [`crate::system`], rigid plates and the exact solution. No PETSc, no MPI.
 
 mod discretization;
+mod exact;
+mod flow_data;
+mod mechanics_data;
 
 pub use discretization::{Discretization, Physics};
 
-use crate::analytic::elastic_mms::ElasticMms;
-use crate::analytic::linear_patch::LinearPatch;
-use crate::analytic::mandel::{Mandel, MandelParams};
+use crate::analytic::mandel::Mandel;
 use crate::analytic::poro_mms::PoroMms;
 use crate::analytic::terzaghi::Terzaghi;
 use crate::analytic::ElasticExact;
-use crate::case::{self, Case, ExactSolution, PressureValue, Value, WellControl};
+use crate::case::{Case, WellControl};
 use crate::dof::PlateSpec;
 use crate::mesh::Mesh;
-use crate::physics::flow::{self as fl, CellCentre};
-use crate::physics::mechanics;
-use crate::system::{BodyForce, FlowData, FractureFlow, MechanicsData, WellData, WellKind};
+use crate::physics::flow as fl;
+use crate::system::{FlowData, MechanicsData, WellKind};
 use std::sync::Arc;
 
 /// An exact solution a run is compared with.
@@ -135,458 +135,28 @@ pub fn inv_biot_modulus(case: &Case) -> Result<f64, String> {
 /// Builds the scene. Errors are input errors with a message naming the case file.
 pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
     let src = case.source.display().to_string();
-    let mech_on = case.physics.mechanics;
     let flow_on = case.physics.flow;
-    let mat = &case.material;
     let inv_m = if flow_on {
         inv_biot_modulus(case).map_err(|e| format!("{src}: [material]/[fluid]: {e}"))?
     } else {
         0.0
     };
-    let (lo, hi) = mesh.bounding_box();
-
-    if case.exact.as_ref().map(|e| e.solution) == Some(ExactSolution::Sneddon) {
-        let ok = case
-            .fractures
-            .first()
-            .is_some_and(|f| f.points.len() == 2 && f.pressure.is_some());
-        if !ok {
-            return Err(format!(
-                "{src}: [exact] solution = \"sneddon\" needs a first [[fracture]] that is one straight segment (two points) with a `pressure`; add `pressure = 1.0e6` to fracture.0 or split the polyline"
-            ));
-        }
-    }
-    let exact = case.exact.as_ref().map(|e| match e.solution {
-        ExactSolution::ElasticMms => Exact::Elastic(Arc::new(ElasticMms {
-            amplitude: e.amplitude,
-            young_modulus: mat.young_modulus,
-            poisson_ratio: mat.poisson_ratio,
-        })),
-        ExactSolution::LinearPatch => Exact::Elastic(Arc::new(LinearPatch {
-            amplitude: e.amplitude,
-        })),
-        ExactSolution::FractureParallelFlow | ExactSolution::FractureBarrierFlow => {
-            let (l, h) = (hi[0] - lo[0], hi[1] - lo[1]);
-            let km = mat.permeability.map(|k| k[0][0]).unwrap_or(0.0);
-            let mu = case.fluid.as_ref().map(|f| f.viscosity).unwrap_or(1.0);
-            let pressure_on = |name: &str| {
-                case.boundary
-                    .iter()
-                    .find(|b| b.part == name)
-                    .and_then(|b| match b.pressure {
-                        Some(PressureValue::Fixed(p)) => Some(p),
-                        _ => None,
-                    })
-            };
-            let dp = pressure_on("left").unwrap_or(0.0) - pressure_on("right").unwrap_or(0.0);
-            let (a, kf) = case
-                .fractures
-                .first()
-                .map(|f| (f.aperture, f.permeability.value(f.aperture)))
-                .unwrap_or((0.0, 0.0));
-            let inflow = if e.solution == ExactSolution::FractureParallelFlow {
-                (km * h + kf * a) * dp / (mu * l)
-            } else {
-                dp / (mu * (l / (km * h) + a / (kf * h)))
-            };
-            Exact::FractureFlow { inflow }
-        }
-        ExactSolution::Sneddon => {
-            let crack = case.fractures.first();
-            let (a, b) = crack
-                .map(|f| (f.points[0], f.points[f.points.len() - 1]))
-                .unwrap_or(([0.0, 0.0], [1.0, 0.0]));
-            let d = [b[0] - a[0], b[1] - a[1]];
-            let l = d[0].hypot(d[1]);
-            let (bf, dp) = crack
-                .map(|f| {
-                    (
-                        f.biot_coefficient,
-                        f.pressure.unwrap_or(0.0) - case.flow.initial_pressure,
-                    )
-                })
-                .unwrap_or((0.0, 0.0));
-            let nu = mat.poisson_ratio;
-            Exact::Sneddon {
-                centre: [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1])],
-                tangent: [d[0] / l, d[1] / l],
-                half_length: 0.5 * l,
-                scale: 4.0 * (1.0 - nu * nu) * bf * dp / mat.young_modulus,
-            }
-        }
-        ExactSolution::PoroMmsLinear | ExactSolution::PoroMmsQuadratic => Exact::Poro(PoroMms {
-            elastic: ElasticMms {
-                amplitude: e.amplitude,
-                young_modulus: mat.young_modulus,
-                poisson_ratio: mat.poisson_ratio,
-            },
-            pressure_amplitude: e.load.unwrap_or(0.0),
-            biot_coefficient: mat.biot_coefficient,
-            inv_biot_modulus: inv_m,
-            conductivity: mat.permeability.map(|k| k[0][0]).unwrap_or(0.0)
-                / case.fluid.as_ref().map(|f| f.viscosity).unwrap_or(1.0),
-            time_scale: case.time.end,
-            quadratic: e.solution == ExactSolution::PoroMmsQuadratic,
-        }),
-        ExactSolution::Terzaghi | ExactSolution::Mandel => {
-            let k = mat.permeability.map(|k| k[0][0]).unwrap_or(0.0);
-            let mu = case.fluid.as_ref().map(|f| f.viscosity).unwrap_or(1.0);
-            let load = e.load.unwrap_or(0.0);
-            if e.solution == ExactSolution::Terzaghi {
-                Exact::Terzaghi {
-                    solution: Terzaghi {
-                        height: hi[1] - lo[1],
-                        load,
-                        young_modulus: mat.young_modulus,
-                        poisson_ratio: mat.poisson_ratio,
-                        biot_coefficient: mat.biot_coefficient,
-                        biot_modulus: 1.0 / inv_m,
-                        permeability: k,
-                        viscosity: mu,
-                    },
-                    base: lo[1],
-                }
-            } else {
-                Exact::Mandel {
-                    solution: Box::new(Mandel::new(MandelParams {
-                        half_width: hi[0] - lo[0],
-                        half_height: hi[1] - lo[1],
-                        force: load,
-                        young_modulus: mat.young_modulus,
-                        poisson_ratio: mat.poisson_ratio,
-                        biot_coefficient: mat.biot_coefficient,
-                        biot_modulus: 1.0 / inv_m,
-                        permeability: k,
-                        viscosity: mu,
-                    })),
-                    origin: lo,
-                }
-            }
-        }
-    });
-
-    let part_of = |name: &str| -> Result<u32, String> {
-        mesh.part_id(name).ok_or_else(|| {
-            format!(
-                "{src}: boundary part `{name}` is not in the mesh; parts are {:?}",
-                mesh.part_names
-            )
-        })
-    };
-
-    // Mechanics.
-    let mut plates = Vec::new();
-    let mut plate_forces = Vec::new();
-    let mech = if mech_on {
-        let mut dirichlet = vec![None; 2 * mesh.num_nodes()];
-        let mut dirichlet_exact = vec![false; 2 * mesh.num_nodes()];
-        let mut tractions = Vec::new();
-        for bc in &case.boundary {
-            let pid = part_of(&bc.part)?;
-            let edges: Vec<usize> = (0..mesh.boundary_edges.len())
-                .filter(|&i| mesh.boundary_edges[i].part == pid)
-                .collect();
-            for (comp, val) in [(0usize, bc.ux), (1, bc.uy)] {
-                match val {
-                    None => {}
-                    Some(Value::Plate) => {
-                        let mut nodes: Vec<u32> = edges
-                            .iter()
-                            .flat_map(|&i| mesh.boundary_edges[i].nodes)
-                            .collect();
-                        nodes.sort_unstable();
-                        nodes.dedup();
-                        plates.push(PlateSpec { nodes, comp });
-                        plate_forces.push(bc.plate_force.unwrap_or(0.0));
-                    }
-                    Some(v) => {
-                        for &i in &edges {
-                            for &n in &mesh.boundary_edges[i].nodes {
-                                let x = mesh.points[n as usize];
-                                let g = match v {
-                                    Value::Fixed(g) => g,
-                                    Value::Exact => match &exact {
-                                        Some(e) => e.displacement(x, 0.0)[comp],
-                                        None => return Err(format!("{src}: part `{}` asks for the exact displacement but the case has no [exact]", bc.part)),
-                                    },
-                                    Value::Plate => unreachable!(),
-                                };
-                                dirichlet[2 * n as usize + comp] = Some(g);
-                                dirichlet_exact[2 * n as usize + comp] = v == Value::Exact;
-                            }
-                        }
-                    }
-                }
-            }
-            if let Some(t) = bc.traction {
-                tractions.extend(edges.iter().map(|&i| (i, t)));
-            }
-        }
-        // A plate component is a single unknown: it removes no rigid mode by itself, but the DOFs it
-        // ties cannot also be prescribed.
-        for pl in &plates {
-            if let Some(&n) = pl
-                .nodes
-                .iter()
-                .find(|&&n| dirichlet[2 * n as usize + pl.comp].is_some())
-            {
-                return Err(format!(
-                    "{src}: node at {:?} is on a rigid plate and has a prescribed displacement in the same component; drop one of the two conditions",
-                    mesh.points[n as usize]
-                ));
-            }
-        }
-        let constraints = dirichlet
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| v.is_some())
-            .map(|(k, _)| (mesh.points[k / 2], k % 2));
-        if plates.is_empty() {
-            if let Some(mode) = mechanics::unconstrained_rigid_modes(constraints) {
-                return Err(format!(
-                    "{src}: the displacement conditions leave a rigid-body motion free ({mode}), so the problem has no unique solution; prescribe ux and/or uy on enough boundary parts ([[boundary]] ux = 0.0 / uy = 0.0)"
-                ));
-            }
-        }
-        let d = mechanics::plane_strain_d(mat.young_modulus, mat.poisson_ratio);
-        let constant = [
-            mat.density * case.loads.gravity[0] + case.loads.body_force[0],
-            mat.density * case.loads.gravity[1] + case.loads.body_force[1],
-        ];
-        let body_force = match &exact {
-            Some(Exact::Elastic(e)) => {
-                let e = e.clone();
-                BodyForce::Field(Box::new(move |x, _t| {
-                    let f = e.body_force(x);
-                    [f[0] + constant[0], f[1] + constant[1]]
-                }))
-            }
-            Some(Exact::Poro(m)) => {
-                let m = *m;
-                BodyForce::Field(Box::new(move |x, t| {
-                    let f = m.body_force(x, t);
-                    [f[0] + constant[0], f[1] + constant[1]]
-                }))
-            }
-            _ => BodyForce::Constant(constant),
-        };
-        Some(MechanicsData {
-            d,
-            body_force,
-            tractions,
-            dirichlet,
-            dirichlet_exact,
-            point_forces: Vec::new(),
-        })
+    let exact = exact::exact_solution(case, mesh, inv_m)?;
+    let (mech, plates, plate_forces) = if case.physics.mechanics {
+        let (m, plates, forces) = mechanics_data::mechanics_data(case, mesh, exact.as_ref())?;
+        (Some(m), plates, forces)
     } else {
-        None
+        (None, Vec::new(), Vec::new())
     };
-
-    // Flow.
     let mut notes = Vec::new();
     let flow = if flow_on {
-        let fluid = case
-            .fluid
-            .as_ref()
-            .ok_or_else(|| format!("{src}: physics.flow needs a [fluid] table"))?;
-        let k = mat
-            .permeability
-            .ok_or_else(|| format!("{src}: physics.flow needs material.permeability"))?;
-        let centre = match case.flow.cell_centre {
-            case::CellCentre::Circumcentre => CellCentre::Circumcentre,
-            case::CellCentre::Centroid => CellCentre::Centroid,
-        };
-        let tpfa = fl::build_tpfa(mesh, &|_| k, centre)
-            .map_err(|e| format!("{src}: the mesh does not support two-point fluxes: {e}"))?;
-        let mut bc_pressure = vec![None; tpfa.boundary_faces.len()];
-        let mut bc_flux = vec![None; tpfa.boundary_faces.len()];
-        let mut bc_pressure_exact = vec![false; tpfa.boundary_faces.len()];
-        let mut dirichlet_parts = Vec::new();
-        for bc in &case.boundary {
-            let pid = part_of(&bc.part)?;
-            for (i, bf) in tpfa.boundary_faces.iter().enumerate() {
-                if bf.part != pid {
-                    continue;
-                }
-                bc_pressure_exact[i] = bc.pressure == Some(PressureValue::Exact);
-                if let Some(pv) = bc.pressure {
-                    bc_pressure[i] = Some(match pv {
-                        PressureValue::Fixed(p) => p,
-                        PressureValue::Exact => {
-                            let e = exact.as_ref().and_then(|e| e.pressure(bf.midpoint, 0.0)).ok_or_else(|| {
-                                format!("{src}: part `{}` asks for the exact pressure but the exact solution has none", bc.part)
-                            })?;
-                            case.flow.initial_pressure + e
-                        }
-                    });
-                }
-                if let Some(v) = bc.flux {
-                    bc_flux[i] = Some(v);
-                }
-            }
-            if bc.pressure.is_some() {
-                dirichlet_parts.push(pid);
-            }
-        }
-        let non_gabriel = tpfa
-            .boundary_faces
-            .iter()
-            .enumerate()
-            .filter(|(i, bf)| bf.floored && bc_pressure[*i].is_some())
-            .count();
-        if non_gabriel > 0 {
-            notes.push(format!(
-                "note: {non_gabriel} prescribed-pressure boundary faces face an obtuse angle (circumcentre outside); their pressure is pinned to the boundary value (first-order local error)"
-            ));
-        }
-        let mut wells = Vec::new();
-        let mut fracture_wells = Vec::new();
-        for (wi, w) in case.wells.iter().enumerate() {
-            let cell = fl::locate_cell(mesh, w.point).ok_or_else(|| {
-                format!("{src}: well.{wi} (`{}`) at {:?} is outside the mesh; move the point inside the domain", w.name, w.point)
-            })?;
-            // A well on a fracture edge is a source in that fracture cell (the cells follow
-            // mesh.constraint_edges, so the edge index is the fracture cell index).
-            if let Some(e) = on_constraint_edge(mesh, w.point) {
-                fracture_wells.push((wi, e));
-                continue;
-            }
-            let kind = match w.control {
-                WellControl::Rate(q) => WellKind::Rate(q),
-                WellControl::BottomHolePressure { pressure, radius } => {
-                    let kiso = k[0][0];
-                    let re = fl::peaceman_equivalent_radius(
-                        &tpfa,
-                        cell,
-                        w.point,
-                        kiso,
-                        &dirichlet_parts,
-                    )
-                    .map_err(|e| format!("{src}: well.{wi} (`{}`): {e}", w.name))?;
-                    let index = fl::peaceman_well_index(kiso, re, radius)
-                        .map_err(|e| format!("{src}: well.{wi} (`{}`): {e}", w.name))?;
-                    WellKind::Pressure { pressure, index }
-                }
-            };
-            wells.push(WellData { cell, kind });
-        }
-        let row_scale = if mech_on && mat.biot_coefficient > 0.0 {
-            let (lam, mu) = mechanics::lame(mat.young_modulus, mat.poisson_ratio);
-            (lam + 2.0 * mu) / mat.biot_coefficient
-        } else {
-            1.0
-        };
-        // Fractures: DFM connections replace the matrix faces across fracture edges.
-        let mut tpfa = tpfa;
-        let fractures = if case.fractures.is_empty() {
-            None
-        } else {
-            let seg_frac = segment_fractures(case);
-            let props: Vec<fl::dfm::FractureProps> = seg_frac
-                .iter()
-                .map(|&fi| {
-                    let fr = &case.fractures[fi];
-                    fl::dfm::FractureProps {
-                        aperture: fr.aperture,
-                        permeability: fr.permeability.value(fr.aperture),
-                    }
-                })
-                .collect();
-            let edges = mesh.constraint_edges.clone();
-            let dfm = fl::dfm::build_dfm(mesh, &tpfa, &|_| k, &edges, &props)
-                .map_err(|e| format!("{src}: [[fracture]]: {e}"))?;
-            tpfa.faces = dfm.matrix_faces.clone();
-            let cf = fluid.compressibility;
-            let storage = (0..dfm.num_fracture_cells())
-                .map(|f| {
-                    let fr = &case.fractures[seg_frac[dfm.fracture_cells[f].1 as usize]];
-                    if fr.storage {
-                        dfm.fracture_volume[f] * cf
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            let on_boundary: std::collections::BTreeSet<u32> =
-                mesh.boundary_edges.iter().flat_map(|e| e.nodes).collect();
-            let mut boundary = Vec::new();
-            let mut done = std::collections::BTreeSet::new();
-            for &(fc, part, alpha) in &dfm.fracture_boundary {
-                let pressure = case
-                    .boundary
-                    .iter()
-                    .find(|b| mesh.part_id(&b.part) == Some(part))
-                    .and_then(|b| b.pressure);
-                if let Some(PressureValue::Fixed(pb)) = pressure {
-                    if done.insert(fc) {
-                        let nodes = dfm.fracture_cells[fc as usize].0;
-                        let end = if on_boundary.contains(&nodes[0]) {
-                            nodes[0]
-                        } else {
-                            nodes[1]
-                        };
-                        boundary.push((fc, alpha, pb, mesh.points[end as usize]));
-                    }
-                }
-            }
-            let wells = fracture_well_kinds(case, mesh, &dfm, &seg_frac, &fracture_wells)?;
-            Some(FractureFlow {
-                dfm,
-                storage,
-                boundary,
-                wells,
-                well_names: fracture_wells
-                    .iter()
-                    .map(|&(wi, _)| case.wells[wi].name.clone())
-                    .collect(),
-                owner: Vec::new(),
-            })
-        };
-        // On the final face list (the DFM removes the matrix faces across fracture edges).
-        let stabilization = if mech_on && case.flow.stabilization > 0.0 {
-            let (lam, mu) = mechanics::lame(mat.young_modulus, mat.poisson_ratio);
-            let coef = case.flow.stabilization / (4.0 * (lam + 2.0 * mu));
-            tpfa.faces
-                .iter()
-                .map(|f| coef * f.length * f.length)
-                .collect()
-        } else {
-            vec![0.0; tpfa.faces.len()]
-        };
-        Some(FlowData {
-            fractures,
-            tpfa,
-            mobility: 1.0 / fluid.viscosity,
-            inv_biot_modulus: inv_m,
-            biot_coefficient: if mech_on { mat.biot_coefficient } else { 0.0 },
-            fluid_density: fluid.density,
-            gravity: if case.flow.gravity {
-                case.loads.gravity
-            } else {
-                [0.0, 0.0]
-            },
-            initial_pressure: case.flow.initial_pressure,
-            bc_pressure,
-            bc_flux,
-            wells,
-            row_scale,
-            stabilization,
-            bc_pressure_field: match &exact {
-                Some(Exact::Poro(m)) => {
-                    let m = *m;
-                    Some(Box::new(move |x, t| m.pressure(x, t)))
-                }
-                _ => None,
-            },
-            bc_pressure_exact,
-            source: match &exact {
-                Some(Exact::Poro(m)) => {
-                    let m = *m;
-                    Some(Box::new(move |x, t| m.source(x, t)))
-                }
-                _ => None,
-            },
-        })
+        Some(flow_data::flow_data(
+            case,
+            mesh,
+            exact.as_ref(),
+            inv_m,
+            &mut notes,
+        )?)
     } else {
         None
     };
@@ -597,6 +167,16 @@ pub fn build(case: &Case, mesh: &Mesh) -> Result<Scene, String> {
         plate_forces,
         exact,
         notes,
+    })
+}
+
+/// The id of boundary part `name` of `mesh`, or an error naming the case file `src`.
+fn part_of(mesh: &Mesh, src: &str, name: &str) -> Result<u32, String> {
+    mesh.part_id(name).ok_or_else(|| {
+        format!(
+            "{src}: boundary part `{name}` is not in the mesh; parts are {:?}",
+            mesh.part_names
+        )
     })
 }
 
