@@ -181,93 +181,113 @@ pub(crate) fn fractures(
                 fix: "add `points = [[0.2, 0.5], [0.8, 0.5]]` under [[fracture]] (with a [domain] polygon a fracture is a segment or polyline; only with mesh.file may it be a physical curve of the mesh file)".into(),
             });
         };
-        let n = points.len();
-        if n < 2 {
-            return Err(ctx.invalid(
-                &pkey,
-                format!(
-                    "has {n} point{}, at least 2 are needed",
-                    if n == 1 { "" } else { "s" }
-                ),
-                "give a segment [[x0, y0], [x1, y1]] or a polyline of 2 or more points (m)",
-            ));
-        }
-        for (k, p) in points.iter().enumerate() {
-            for (c, x) in p.iter().enumerate() {
-                if !x.is_finite() {
-                    return Err(ctx.invalid(
-                        &format!("{pkey}.{k}.{c}"),
-                        format!("must be a finite number, got {}", num(*x)),
-                        "give finite coordinates in m",
-                    ));
-                }
-            }
-        }
-        for k in 1..n {
-            if dist(points[k - 1], points[k]) <= tol {
-                return Err(ctx.invalid(
-                    &format!("{pkey}.{k}"),
-                    format!(
-                        "point {k} {} equals point {} {}, so segment {} has zero length",
-                        pt(points[k]),
-                        k - 1,
-                        pt(points[k - 1]),
-                        k - 1
-                    ),
-                    "remove the repeated point",
-                ));
-            }
-        }
-        // Inside the domain (or on its boundary).
-        let places: Vec<Where> = points.iter().map(|&p| locate(p, vertices, tol)).collect();
-        if places.iter().all(|w| *w == Where::Outside) {
-            return Err(ctx.invalid(
-                &pkey,
-                format!(
-                    "fracture `{}` lies entirely outside the [domain] polygon",
-                    one_line(f.name.clone())
-                ),
-                "give points inside the domain or on its boundary (m)",
-            ));
-        }
-        if let Some(k) = places.iter().position(|w| *w == Where::Outside) {
-            return Err(ctx.invalid(
-                &format!("{pkey}.{k}"),
-                format!(
-                    "point {k} {} of fracture `{}` is outside the [domain] polygon",
-                    pt(points[k]),
-                    one_line(f.name.clone())
-                ),
-                "move it inside the domain or onto its boundary",
-            ));
-        }
-        for k in 1..n {
-            let (a, b) = (points[k - 1], points[k]);
-            let ts = boundary_params(a, b, vertices, tol);
-            for w in ts.windows(2) {
-                let m = lerp(a, b, 0.5 * (w[0] + w[1]));
-                let problem = match locate(m, vertices, tol) {
-                    Where::Inside => continue,
-                    Where::Outside => "leaves the [domain] polygon",
-                    Where::OnBoundary => "runs along the domain boundary",
-                };
-                return Err(ctx.invalid(
-                    &pkey,
-                    format!(
-                        "segment {} from {} to {} of fracture `{}` {problem} near {}",
-                        k - 1,
-                        pt(a),
-                        pt(b),
-                        one_line(f.name.clone()),
-                        pt(m)
-                    ),
-                    "keep every segment inside the domain (end points may lie on the boundary); a boundary part is not a fracture",
-                ));
-            }
-        }
+        check_polyline(ctx, &pkey, &f.name, &points, vertices, tol)?;
         out.push(properties(ctx, &key, f, points, physics)?);
     }
 
+    check_overlaps(ctx, &out, tol)?;
+    Ok(out)
+}
+
+/// The points of fracture `name` (`pkey`) form a polyline of non-zero segments inside the
+/// [domain] polygon `vertices` (end points may lie on its boundary).
+fn check_polyline(
+    ctx: &Ctx,
+    pkey: &str,
+    name: &str,
+    points: &[P],
+    vertices: &[P],
+    tol: f64,
+) -> Result<(), CaseError> {
+    let n = points.len();
+    if n < 2 {
+        return Err(ctx.invalid(
+            pkey,
+            format!(
+                "has {n} point{}, at least 2 are needed",
+                if n == 1 { "" } else { "s" }
+            ),
+            "give a segment [[x0, y0], [x1, y1]] or a polyline of 2 or more points (m)",
+        ));
+    }
+    for (k, p) in points.iter().enumerate() {
+        for (c, x) in p.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(ctx.invalid(
+                    &format!("{pkey}.{k}.{c}"),
+                    format!("must be a finite number, got {}", num(*x)),
+                    "give finite coordinates in m",
+                ));
+            }
+        }
+    }
+    for k in 1..n {
+        if dist(points[k - 1], points[k]) <= tol {
+            return Err(ctx.invalid(
+                &format!("{pkey}.{k}"),
+                format!(
+                    "point {k} {} equals point {} {}, so segment {} has zero length",
+                    pt(points[k]),
+                    k - 1,
+                    pt(points[k - 1]),
+                    k - 1
+                ),
+                "remove the repeated point",
+            ));
+        }
+    }
+    // Inside the domain (or on its boundary).
+    let places: Vec<Where> = points.iter().map(|&p| locate(p, vertices, tol)).collect();
+    if places.iter().all(|w| *w == Where::Outside) {
+        return Err(ctx.invalid(
+            pkey,
+            format!(
+                "fracture `{}` lies entirely outside the [domain] polygon",
+                one_line(name.to_string())
+            ),
+            "give points inside the domain or on its boundary (m)",
+        ));
+    }
+    if let Some(k) = places.iter().position(|w| *w == Where::Outside) {
+        return Err(ctx.invalid(
+            &format!("{pkey}.{k}"),
+            format!(
+                "point {k} {} of fracture `{}` is outside the [domain] polygon",
+                pt(points[k]),
+                one_line(name.to_string())
+            ),
+            "move it inside the domain or onto its boundary",
+        ));
+    }
+    for k in 1..n {
+        let (a, b) = (points[k - 1], points[k]);
+        let ts = boundary_params(a, b, vertices, tol);
+        for w in ts.windows(2) {
+            let m = lerp(a, b, 0.5 * (w[0] + w[1]));
+            let problem = match locate(m, vertices, tol) {
+                Where::Inside => continue,
+                Where::Outside => "leaves the [domain] polygon",
+                Where::OnBoundary => "runs along the domain boundary",
+            };
+            return Err(ctx.invalid(
+                pkey,
+                format!(
+                    "segment {} from {} to {} of fracture `{}` {problem} near {}",
+                    k - 1,
+                    pt(a),
+                    pt(b),
+                    one_line(name.to_string()),
+                    pt(m)
+                ),
+                "keep every segment inside the domain (end points may lie on the boundary); a boundary part is not a fracture",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// No two segments of the fractures `out`, in one polyline or in two, are collinear and overlap.
+fn check_overlaps(ctx: &Ctx, out: &[Fracture], tol: f64) -> Result<(), CaseError> {
     // Collinear overlaps, between fractures and within one polyline.
     let segs: Vec<(usize, usize, P, P)> = out
         .iter()
@@ -306,7 +326,7 @@ pub(crate) fn fractures(
             }
         }
     }
-    Ok(out)
+    Ok(())
 }
 
 /// Fracture `i`'s name is non-empty and not one of the fractures before it.

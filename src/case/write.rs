@@ -47,7 +47,19 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
     physics.insert("mechanics".into(), V::Boolean(case.physics.mechanics));
     physics.insert("flow".into(), V::Boolean(case.physics.flow));
     root.insert("physics".into(), V::Table(physics));
+    write_mesh(case, &mut root);
+    write_material(case, &mut root);
+    write_fluid_flow(case, &mut root);
+    write_wells(case, &mut root);
+    write_fractures(case, &mut root);
+    write_loads_boundary(case, &mut root);
+    write_exact_time(case, &mut root);
+    write_output(case, &mut root);
+    toml::to_string(&root).unwrap_or_default()
+}
 
+/// The `[domain]` and `[mesh]` tables (or `mesh.file`).
+fn write_mesh(case: &Case, root: &mut Table) {
     let mut mesh = Table::new();
     match &case.geometry {
         Geometry::Polygon {
@@ -100,7 +112,10 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
         }
     }
     root.insert("mesh".into(), V::Table(mesh));
+}
 
+/// The `[material]` table.
+fn write_material(case: &Case, root: &mut Table) {
     let m = &case.material;
     let mut material = Table::new();
     if case.physics.mechanics {
@@ -116,7 +131,10 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
         material.insert("permeability".into(), m2(k));
     }
     root.insert("material".into(), V::Table(material));
+}
 
+/// The `[fluid]` and `[flow]` tables.
+fn write_fluid_flow(case: &Case, root: &mut Table) {
     if let Some(f) = &case.fluid {
         let mut fluid = Table::new();
         fluid.insert("viscosity".into(), V::Float(f.viscosity));
@@ -137,7 +155,10 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
     );
     flow.insert("gravity".into(), V::Boolean(case.flow.gravity));
     root.insert("flow".into(), V::Table(flow));
+}
 
+/// The `[[well]]` list.
+fn write_wells(case: &Case, root: &mut Table) {
     if !case.wells.is_empty() {
         let list = case
             .wells
@@ -160,7 +181,10 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
             .collect();
         root.insert("well".into(), V::Array(list));
     }
+}
 
+/// The `[[fracture]]` list.
+fn write_fractures(case: &Case, root: &mut Table) {
     if !case.fractures.is_empty() {
         let list = case
             .fractures
@@ -196,7 +220,10 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
             .collect();
         root.insert("fracture".into(), V::Array(list));
     }
+}
 
+/// The `[loads]` table and the `[[boundary]]` list.
+fn write_loads_boundary(case: &Case, root: &mut Table) {
     let mut loads = Table::new();
     loads.insert("gravity".into(), v2(case.loads.gravity));
     loads.insert("body_force".into(), v2(case.loads.body_force));
@@ -234,7 +261,10 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
             .collect();
         root.insert("boundary".into(), V::Array(list));
     }
+}
 
+/// The `[exact]` and `[time]` tables.
+fn write_exact_time(case: &Case, root: &mut Table) {
     if let Some(e) = &case.exact {
         let mut t = Table::new();
         t.insert("solution".into(), V::String(e.solution.name().into()));
@@ -274,7 +304,10 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
         }
     }
     root.insert("time".into(), V::Table(time));
+}
 
+/// The `[output]` table.
+fn write_output(case: &Case, root: &mut Table) {
     let mut output = Table::new();
     output.insert("dir".into(), path_text(&case.output.dir));
     output.insert("vtu".into(), V::Boolean(case.output.vtu));
@@ -301,6 +334,4 @@ pub(crate) fn to_toml_string(case: &Case) -> String {
         output.insert("line".into(), V::Array(lines));
     }
     root.insert("output".into(), V::Table(output));
-
-    toml::to_string(&root).unwrap_or_default()
 }

@@ -142,6 +142,9 @@ pub fn flow_data(
     })
 }
 
+/// Wells on fracture edges: `(well index, mesh constraint edge)`.
+type FractureWells = Vec<(usize, usize)>;
+
 /// The wells of `case` in matrix cells, and those on fracture edges as `(well, edge)`: a well on
 /// a fracture edge is a source in that fracture cell.
 fn matrix_wells(
@@ -150,7 +153,7 @@ fn matrix_wells(
     tpfa: &fl::Tpfa,
     k: [[f64; 2]; 2],
     dirichlet_parts: &[u32],
-) -> Result<(Vec<WellData>, Vec<(usize, usize)>), String> {
+) -> Result<(Vec<WellData>, FractureWells), String> {
     let src = case.source.display().to_string();
     let mut wells = Vec::new();
     let mut fracture_wells = Vec::new();
