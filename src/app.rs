@@ -3,6 +3,8 @@
 
 pub use crate::error::{AppError, Reporter};
 
+use crate::error::collective;
+
 use crate::case::{self, Case};
 use crate::mesh::{self, mesher::MeshQuality};
 use crate::output::snapshot::Series;
@@ -42,8 +44,9 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     // Case and mesh.
     stages.mesh.push()?;
     let t0 = Instant::now();
-    let case = case::load(&args.case, &args.sets).map_err(|e| AppError::Input(e.to_string()))?;
-    let mesh = mesh::build_mesh(&case)?;
+    let case = case::load(&args.case, &args.sets).map_err(|e| AppError::Input(e.to_string()));
+    let case = collective(world, "case", case)?;
+    let mesh = collective(world, "mesh", mesh::build_mesh(&case))?;
     let quality = mesh::mesher::quality(&mesh);
     let t_mesh = t0.elapsed().as_secs_f64();
     Stage::pop()?;
@@ -54,20 +57,20 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     stages.setup.push()?;
     let t_setup0 = Instant::now();
     let (part, scene, t_partition) =
-        partition::distribute(world, &mesh, || scene::build(&case, &mesh))
-            .map_err(AppError::Run)?;
-    let scene = scene.map_err(AppError::Input)?;
-    let (disc, physics) = Discretization::new(&case, &mesh, part, scene, &rep)?;
+        partition::distribute(world, &mesh, || scene::build(&case, &mesh))?;
+    let scene = collective(world, "scene", scene.map_err(AppError::Input))?;
+    let discretized = Discretization::new(&case, &mesh, part, scene, &rep);
+    let (disc, physics) = collective(world, "discretization", discretized)?;
     // System: residual and Jacobian of this rank's cells. Solver: recipe, PETSc objects, SNES.
     let system = disc.system(physics, rank);
-    let mut solver = Solver::new(world, &disc, &system, &rep)?;
+    let mut solver = collective(world, "solver", Solver::new(world, &disc, &system, &rep))?;
     Stage::pop()?;
     let t_setup = t_setup0.elapsed().as_secs_f64() - t_partition;
 
     // Time loop, with the quantities and the output at the output times.
     let mut summary = Summary::new(&case_name, case.title.as_deref().unwrap_or(&case_name));
     let mut series = Series::new(out_dir.clone(), case_name.clone());
-    create_output_dir(rank, &out_dir)?;
+    collective(world, "output", create_output_dir(rank, &out_dir))?;
     let ctx = stepping::Context {
         world,
         case: &case,
@@ -78,7 +81,8 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         stage_solve: stages.solve,
         stage_output: stages.output,
     };
-    let outcome = stepping::run(&ctx, &mut solver, &mut summary, &mut series)?;
+    let outcome = stepping::run(&ctx, &mut solver, &mut summary, &mut series);
+    let outcome = collective(world, "time loop", outcome)?;
 
     // Summary.
     let phases = [
@@ -96,7 +100,10 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     };
     summarize(&mut summary, &run, &phases, world.size() as u32, args);
     summary.add_time("total", t_total.elapsed().as_secs_f64());
-    write_summary(rank, &summary, &out_dir, &outcome)?;
+    collective(world, "summary", write_summary(rank, &summary, &out_dir))?;
+    if let Some(msg) = &outcome.failure {
+        return Err(AppError::Run(msg.clone()));
+    }
     print_result(&rep, &summary, &disc, t_total, &out_dir);
     Ok(summary)
 }
@@ -230,12 +237,11 @@ fn summarize(
     }
 }
 
-/// Rank 0 writes `summary.json`; a run that stopped early is then a failure.
+/// Rank 0 writes `summary.json`.
 fn write_summary(
     rank: usize,
     summary: &Summary,
     out_dir: &std::path::Path,
-    outcome: &Outcome,
 ) -> Result<(), AppError> {
     if rank == 0 {
         summary.write(&out_dir.join("summary.json")).map_err(|e| {
@@ -245,10 +251,7 @@ fn write_summary(
             ))
         })?;
     }
-    match &outcome.failure {
-        Some(msg) => Err(AppError::Run(msg.clone())),
-        None => Ok(()),
-    }
+    Ok(())
 }
 
 /// The run's closing lines on rank 0: sizes, iterations, wall time, errors, output directory.

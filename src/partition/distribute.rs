@@ -2,6 +2,7 @@
 //! broadcast to every rank.
 
 use super::{metis_cells, Partition};
+use crate::error::{collective, AppError};
 use crate::mesh::Mesh;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
@@ -11,14 +12,20 @@ use std::time::Instant;
 /// rank. METIS runs on rank 0 in a thread while every rank does `work` (the scene, which does not
 /// depend on the partition): on 2 ranks at 1M triangles this hides about 0.5 s of the 0.8 s rank
 /// 0 spends partitioning. Returns the partition, `work`'s result and the seconds not hidden
-/// (waiting for METIS, the broadcast, the ownership).
+/// (waiting for METIS, the broadcast, the ownership). Collective, errors included.
 pub fn distribute<T>(
     world: &SimpleCommunicator,
     mesh: &Mesh,
     work: impl FnOnce() -> T,
-) -> Result<(Partition, T, f64), String> {
+) -> Result<(Partition, T, f64), AppError> {
     let rank = world.rank() as usize;
     let nranks = world.size() as usize;
+    if mesh.num_cells() < nranks {
+        return Err(AppError::Input(format!(
+            "the mesh has {} triangles, fewer than the {nranks} MPI ranks; refine the mesh or use fewer ranks",
+            mesh.num_cells()
+        )));
+    }
     let (owner, done, t0) = std::thread::scope(|sc| {
         let metis = (rank == 0 && nranks > 1).then(|| sc.spawn(|| metis_cells(mesh, nranks)));
         let done = work();
@@ -32,10 +39,11 @@ pub fn distribute<T>(
         };
         (owner, done, t0)
     });
-    let mut owner = owner?;
     if nranks > 1 {
         barrier_sleeping(world);
     }
+    // METIS fails on rank 0 alone (too few cells for the ranks): every rank stops.
+    let mut owner = collective(world, "partition", owner.map_err(AppError::Run))?;
     world.process_at_rank(0).broadcast_into(&mut owner[..]);
     let part = Partition::from_cell_owner(mesh, nranks, owner);
     Ok((part, done, t0.elapsed().as_secs_f64()))
