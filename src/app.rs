@@ -7,6 +7,7 @@ use crate::error::collective;
 
 use crate::case::{self, Case};
 use crate::mesh::{self, mesher::MeshQuality};
+use crate::output::run_dir::RunDir;
 use crate::output::snapshot::Series;
 use crate::output::summary::{ErrorRecord, MeshInfo, Summary};
 use crate::partition;
@@ -17,7 +18,7 @@ use crate::stepping::{self, Outcome};
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::*;
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Arguments of `fracporo run`.
@@ -33,33 +34,55 @@ pub struct RunArgs {
 
 /// Runs one case. PETSc must be initialized on `world`.
 pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppError> {
-    let t_total = Instant::now();
+    let clock = Clock {
+        total: Instant::now(),
+    };
+    let rank = world.rank() as usize;
+    let stages = Stages::register()?;
+    petsc::catch_termination();
+    stages.mesh.push()?;
+    let case = case::load(&args.case, &args.sets).map_err(|e| AppError::Input(e.to_string()));
+    let case = collective(world, "case", case)?;
+    // The output directory belongs to this run from now on (rank 0 holds its lock).
+    let (case_name, out_dir) = output_names(&case, args);
+    let claimed = (rank == 0).then(|| claim_output(&out_dir, &case_name, &case));
+    let run_dir = collective(world, "output", claimed.transpose())?;
+    let result = run_case(world, args, &case, &stages, &clock);
+    if let (Some(dir), Err(e)) = (&run_dir, &result) {
+        // The summary says how the run ended (best effort: the error itself is reported).
+        let _ = dir.set_status(&case_name, &ended_status(e));
+    }
+    result
+}
+
+/// The stages of a run from the mesh on: mesh → partition → scene → system → solver → time loop
+/// (with the output) → summary.
+fn run_case(
+    world: &SimpleCommunicator,
+    args: &RunArgs,
+    case: &Case,
+    stages: &Stages,
+    clock: &Clock,
+) -> Result<Summary, AppError> {
     let rank = world.rank() as usize;
     let rep = Reporter {
         rank0: rank == 0,
         terminal: std::io::stderr().is_terminal(),
     };
-    let stages = Stages::register()?;
-
-    // Case and mesh.
-    stages.mesh.push()?;
-    let t0 = Instant::now();
-    let case = case::load(&args.case, &args.sets).map_err(|e| AppError::Input(e.to_string()));
-    let case = collective(world, "case", case)?;
-    let mesh = collective(world, "mesh", mesh::build_mesh(&case))?;
+    let mesh = collective(world, "mesh", mesh::build_mesh(case))?;
     let quality = mesh::mesher::quality(&mesh);
-    let t_mesh = t0.elapsed().as_secs_f64();
+    let t_mesh = clock.total.elapsed().as_secs_f64();
     Stage::pop()?;
-    let (case_name, out_dir) = output_names(&case, args);
+    let (case_name, out_dir) = output_names(case, args);
 
     // Partition (METIS on rank 0 while every rank builds the scene's physics data), then the
     // scene on the partition: split fracture nodes, owners, DOFs.
     stages.setup.push()?;
     let t_setup0 = Instant::now();
     let (part, scene, t_partition) =
-        partition::distribute(world, &mesh, || scene::build(&case, &mesh))?;
+        partition::distribute(world, &mesh, || scene::build(case, &mesh))?;
     let scene = collective(world, "scene", scene.map_err(AppError::Input))?;
-    let discretized = Discretization::new(&case, &mesh, part, scene, &rep);
+    let discretized = Discretization::new(case, &mesh, part, scene, &rep);
     let (disc, physics) = collective(world, "discretization", discretized)?;
     // System: residual and Jacobian of this rank's cells. Solver: recipe, PETSc objects, SNES.
     let system = disc.system(physics, rank);
@@ -69,11 +92,11 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
 
     // Time loop, with the quantities and the output at the output times.
     let mut summary = Summary::new(&case_name, case.title.as_deref().unwrap_or(&case_name));
+    summary.status = "running".into();
     let mut series = Series::new(out_dir.clone(), case_name.clone());
-    collective(world, "output", create_output_dir(rank, &out_dir))?;
     let ctx = stepping::Context {
         world,
-        case: &case,
+        case,
         disc: &disc,
         system: &system,
         rep: &rep,
@@ -99,13 +122,39 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         output_s: series.elapsed,
     };
     summarize(&mut summary, &run, &phases, world.size() as u32, args);
-    summary.add_time("total", t_total.elapsed().as_secs_f64());
+    summary.add_time("total", clock.total.elapsed().as_secs_f64());
     collective(world, "summary", write_summary(rank, &summary, &out_dir))?;
     if let Some(msg) = &outcome.failure {
         return Err(AppError::Run(msg.clone()));
     }
-    print_result(&rep, &summary, &disc, t_total, &out_dir);
+    print_result(&rep, &summary, &disc, clock.total, &out_dir);
     Ok(summary)
+}
+
+/// When the run started.
+struct Clock {
+    total: Instant,
+}
+
+/// Rank 0 takes the output directory for this run ([`RunDir::claim`]) and writes the summary
+/// with `status = "running"`.
+fn claim_output(out_dir: &Path, case_name: &str, case: &Case) -> Result<RunDir, AppError> {
+    let dir = RunDir::claim(out_dir, case_name)?;
+    let mut summary = Summary::new(case_name, case.title.as_deref().unwrap_or(case_name));
+    summary.status = "running".into();
+    let path = dir.summary_path();
+    summary
+        .write(&path)
+        .map_err(|e| AppError::Run(format!("cannot write {}: {e}", path.display())))?;
+    Ok(dir)
+}
+
+/// The `status` of a run that ended with `e`.
+fn ended_status(e: &AppError) -> String {
+    match e {
+        AppError::Interrupted { .. } => "interrupted".into(),
+        e => format!("failed: {e}"),
+    }
 }
 
 /// The PETSc log stages of a run, named after its phases.
@@ -136,19 +185,6 @@ fn output_names(case: &Case, args: &RunArgs) -> (String, PathBuf) {
         .unwrap_or_default();
     let out_dir = args.out.clone().unwrap_or_else(|| case.output.dir.clone());
     (case_name, out_dir)
-}
-
-/// Rank 0 creates the output directory.
-fn create_output_dir(rank: usize, out_dir: &std::path::Path) -> Result<(), AppError> {
-    if rank == 0 {
-        std::fs::create_dir_all(out_dir).map_err(|e| {
-            AppError::Run(format!(
-                "cannot create output directory `{}`: {e}; pass --out DIR",
-                out_dir.display()
-            ))
-        })?;
-    }
-    Ok(())
 }
 
 /// What the summary of a run is made from.
@@ -232,9 +268,10 @@ fn summarize(
         .recipes
         .insert("default".into(), format!("{recipe} (built-in)"));
     summary.solver.options_files = args.options_files.clone();
-    if let Some(msg) = &outcome.failure {
-        summary.status = msg.clone();
-    }
+    summary.status = match &outcome.failure {
+        Some(msg) => format!("failed: {msg}"),
+        None => "ok".into(),
+    };
 }
 
 /// Rank 0 writes `summary.json`.

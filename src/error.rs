@@ -17,6 +17,9 @@ pub enum AppError {
     /// The run could not go on (solver failure, I/O); exit code 1.
     #[error("{0}")]
     Run(String),
+    /// SIGINT or SIGTERM stopped the run between two steps; exit code 128 + the signal.
+    #[error("{msg}")]
+    Interrupted { signal: i32, msg: String },
 }
 
 impl AppError {
@@ -24,6 +27,7 @@ impl AppError {
         match self {
             AppError::Input(_) => 2,
             AppError::Run(_) => 1,
+            AppError::Interrupted { signal, .. } => 128 + signal,
         }
     }
 }
@@ -85,10 +89,13 @@ pub fn collective<T>(
     why.resize(len as usize, 0);
     root.broadcast_into(&mut why[..]);
     let why = String::from_utf8_lossy(&why).into_owned();
-    Err(if code == 2 {
-        AppError::Input(why)
-    } else {
-        AppError::Run(why)
+    Err(match code {
+        2 => AppError::Input(why),
+        c if c > 128 => AppError::Interrupted {
+            signal: c - 128,
+            msg: why,
+        },
+        _ => AppError::Run(why),
     })
 }
 

@@ -6,6 +6,8 @@
 //!   the grid and rank 0 the .pvtu index, the fracture file (`fracture_vtu`), the line samples
 //!   (`line_sample`) and the .pvd; all ranks agree on success (collective).
 //!
+//! `run_dir` makes a run own its output directory (lock, earlier results removed, status).
+//!
 //! Every file is written atomically (temporary file in the same directory, fsync, rename), so a
 //! reader or a crashed run never sees a half-written file. A new output format goes here: a writer
 //! of the format beside `vtu.rs`, called from `snapshot.rs`.
@@ -17,6 +19,7 @@ pub mod fracture_vtu;
 pub mod line_sample;
 pub mod plot;
 pub mod pvd;
+pub mod run_dir;
 pub mod snapshot;
 pub mod summary;
 pub mod vtu;

@@ -14,6 +14,7 @@ mod ksp;
 mod log;
 mod mat;
 mod options;
+mod signals;
 mod snes;
 mod vec;
 
@@ -24,6 +25,7 @@ pub use ksp::{Ksp, Pc};
 pub use log::{event_info, event_time, start_default_logging, Event, Stage};
 pub use mat::{CooLayout, LocalPattern, Mat, NullSpace, SplitCsr};
 pub use options::Options;
+pub use signals::{catch_termination, caught_signal};
 pub use snes::{CallbackError, Snes, SnesCallbacks, SolveReport};
 pub use vec::{IndexSet, Scatter, Vector};
 

@@ -181,7 +181,7 @@ impl Driver<'_, '_> {
         let fs = self.gather(solver)?;
         self.quantities.record(0.0, &fs, summary, &mut self.history);
         if self.ctx.case.output.vtu {
-            self.emit(0.0, &fs, series)?;
+            self.emit(0.0, &fs, series, summary)?;
         }
         Ok(())
     }
@@ -202,6 +202,15 @@ impl Driver<'_, '_> {
         let mut krylov = 0;
         while !stepper.done() {
             let t_start = stepper.time();
+            if let Some(signal) = interrupted(self.ctx.world) {
+                return Err(AppError::Interrupted {
+                    signal,
+                    msg: format!(
+                        "interrupted by signal {signal} at t = {t_start:e} s after {step_index} steps; outputs written so far are kept in {}",
+                        self.ctx.out_dir.display()
+                    ),
+                });
+            }
             let step = stepper.propose();
             let (step_dt, step_end) = if flow_on {
                 (step, t_start + step)
@@ -288,7 +297,7 @@ impl Driver<'_, '_> {
             self.quantities
                 .record(acc.t, &fs, summary, &mut self.history);
             if self.ctx.case.output.vtu && output_now {
-                self.emit(acc.t, &fs, series)?;
+                self.emit(acc.t, &fs, series, summary)?;
             }
         }
         Ok(())
@@ -368,11 +377,35 @@ impl Driver<'_, '_> {
         )?)
     }
 
-    /// Writes one output time (every rank: collective) inside the Output stage.
-    fn emit(&self, t: f64, fs: &Fieldset, series: &mut Series) -> Result<(), AppError> {
+    /// Writes one output time (every rank: collective) inside the Output stage, and the summary
+    /// so far (`status` "running") on rank 0.
+    fn emit(
+        &self,
+        t: f64,
+        fs: &Fieldset,
+        series: &mut Series,
+        summary: &Summary,
+    ) -> Result<(), AppError> {
         self.ctx.stage_output.push()?;
         series.write(self.ctx.world, t, fs, self.scene)?;
+        let written = if self.ctx.world.rank() == 0 {
+            let path = self.ctx.out_dir.join("summary.json");
+            summary
+                .write(&path)
+                .map_err(|e| AppError::Run(format!("cannot write {}: {e}", path.display())))
+        } else {
+            Ok(())
+        };
+        crate::error::collective(self.ctx.world, "progress", written)?;
         Stage::pop()?;
         Ok(())
     }
+}
+
+/// The signal (SIGINT, SIGTERM) caught on any rank so far, the same on every rank (collective).
+fn interrupted(world: &SimpleCommunicator) -> Option<i32> {
+    let mine = petsc::caught_signal().unwrap_or(0);
+    let mut any = 0;
+    world.all_reduce_into(&mine, &mut any, mpi::collective::SystemOperation::max());
+    (any != 0).then_some(any)
 }

@@ -69,3 +69,33 @@ int fp_prefault(void *ptr, size_t len)
   if (e <= a) return 0;
   return madvise((void *)a, e - a, MADV_POPULATE_WRITE) == 0 ? 0 : errno;
 }
+
+/* ---- Termination signals: caught once, so that a run can stop between steps and say so. ---- */
+#include <signal.h>
+#include <string.h>
+
+static volatile sig_atomic_t fp_signal = 0;
+
+static void fp_on_termination(int sig)
+{
+    if (fp_signal) {
+        /* A second signal: end now, as the default action would. */
+        signal(sig, SIG_DFL);
+        raise(sig);
+        return;
+    }
+    fp_signal = sig;
+}
+
+int fp_catch_termination(void)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = fp_on_termination;
+    sigemptyset(&sa.sa_mask);
+    if (sigaction(SIGINT, &sa, NULL) != 0 || sigaction(SIGTERM, &sa, NULL) != 0)
+        return 1;
+    return 0;
+}
+
+int fp_caught_signal(void) { return fp_signal; }

@@ -29,3 +29,8 @@ PetscErrorCode fp_sa_set_tentative(PetscInt n, Mat *T);
  * MADV_POPULATE_WRITE), contents unchanged; 0 or the errno (EINVAL before Linux 5.14). */
 int fp_prefault(void *ptr, size_t len);
 #endif
+
+/* SIGINT and SIGTERM set a flag (fp_caught_signal) instead of ending the process; a second one
+   ends it as the default action would. Returns 0 on success. */
+int fp_catch_termination(void);
+int fp_caught_signal(void);
