@@ -1,6 +1,6 @@
 //! Independent consistency checks of a [`FractureTopology`] (used by tests and debug runs).
 
-use super::{key, FractureTopology};
+use super::{key, FractureCell, FractureTopology};
 use crate::mesh::{CellId, Mesh, NodeId};
 use std::collections::{HashMap, HashSet};
 
@@ -28,9 +28,24 @@ fn copy_at(mesh: &Mesh, topo: &FractureTopology, c: CellId, node: NodeId) -> Opt
 ///   differ, except at a tip where they coincide;
 /// - `tips`, `boundary_ends`, `junctions`, `node_fracture_cells` match the fracture cell counts.
 pub fn check_invariants(mesh: &Mesh, topo: &FractureTopology) -> Result<(), String> {
+    check_sizes(mesh, topo)?;
+    check_copy_numbering(mesh, topo)?;
+    check_corners(mesh, topo)?;
+    let census = Census::of(mesh, topo)?;
+    check_edge_copies(mesh, topo, &census)?;
+    check_sectors(mesh, topo, &census)?;
+    for (i, f) in topo.cells.iter().enumerate() {
+        let minus = check_cell_sides(i, f, &census)?;
+        check_cell_geometry(mesh, i, f, minus)?;
+        check_cell_face_copies(mesh, topo, &census, i, f, minus)?;
+    }
+    check_node_lists(mesh, topo, &census)
+}
+
+/// The lengths of `corner_copy`, `node_first_copy` and `face_copies` against the mesh and cells.
+fn check_sizes(mesh: &Mesh, topo: &FractureTopology) -> Result<(), String> {
     let n_nodes = mesh.points.len();
     let n_cells = mesh.triangles.len();
-    let nc = topo.copy_node.len();
     if topo.corner_copy.len() != n_cells {
         return Err(format!(
             "corner_copy has {} entries for {n_cells} triangles",
@@ -50,6 +65,14 @@ pub fn check_invariants(mesh: &Mesh, topo: &FractureTopology) -> Result<(), Stri
             topo.cells.len()
         ));
     }
+    Ok(())
+}
+
+/// Copies are numbered `0..num_copies` node by node: `node_first_copy` spans that range, every
+/// node has at least one copy, and `copy_node` names the node each range belongs to.
+fn check_copy_numbering(mesh: &Mesh, topo: &FractureTopology) -> Result<(), String> {
+    let n_nodes = mesh.points.len();
+    let nc = topo.copy_node.len();
     if topo.node_first_copy[0] != 0 || topo.node_first_copy[n_nodes] as usize != nc {
         return Err("node_first_copy does not span 0..num_copies".into());
     }
@@ -67,8 +90,14 @@ pub fn check_invariants(mesh: &Mesh, topo: &FractureTopology) -> Result<(), Stri
             }
         }
     }
+    Ok(())
+}
 
-    // Corners.
+/// Every corner uses an existing copy of its own node, and every copy is used by a corner (except
+/// the single copy of a node in no triangle).
+fn check_corners(mesh: &Mesh, topo: &FractureTopology) -> Result<(), String> {
+    let n_nodes = mesh.points.len();
+    let nc = topo.copy_node.len();
     let mut used = vec![false; nc];
     let mut node_used = vec![false; n_nodes];
     for (c, t) in mesh.triangles.iter().enumerate() {
@@ -93,43 +122,77 @@ pub fn check_invariants(mesh: &Mesh, topo: &FractureTopology) -> Result<(), Stri
             return Err(format!("copy {cp} of node {node} is used by no corner"));
         }
     }
+    Ok(())
+}
 
-    // Edges of the mesh.
-    let mut edges: HashMap<(NodeId, NodeId), Vec<CellId>> = HashMap::new();
-    for (c, t) in mesh.triangles.iter().enumerate() {
-        for j in 0..3 {
-            edges
-                .entry(key(t[j], t[(j + 1) % 3]))
-                .or_default()
-                .push(c as CellId);
-        }
-    }
-    let frac: HashSet<(NodeId, NodeId)> = topo
-        .cells
-        .iter()
-        .map(|f| key(f.nodes[0], f.nodes[1]))
-        .collect();
-    if frac.len() != topo.cells.len() {
-        return Err("two fracture cells are the same mesh edge".into());
-    }
-    let mut frac_count = vec![0usize; n_nodes];
-    for f in &topo.cells {
-        for &v in &f.nodes {
-            if v as usize >= n_nodes {
-                return Err(format!("fracture cell node {v} out of range"));
+/// What the checks recompute from the mesh and the fracture cells' nodes alone.
+struct Census {
+    /// The triangles on each mesh edge (sorted node pair).
+    edges: HashMap<(NodeId, NodeId), Vec<CellId>>,
+    /// The mesh edges of the fracture cells.
+    frac: HashSet<(NodeId, NodeId)>,
+    /// Per node: the number of fracture cells ending there.
+    frac_count: Vec<usize>,
+    /// Per node: the number of boundary edges (edges with one triangle) ending there.
+    bdry_count: Vec<usize>,
+}
+
+impl Census {
+    /// The census of `mesh` and the cells of `topo`; errors when two fracture cells are one edge
+    /// or a fracture cell names a node out of range.
+    fn of(mesh: &Mesh, topo: &FractureTopology) -> Result<Census, String> {
+        let n_nodes = mesh.points.len();
+        let mut edges: HashMap<(NodeId, NodeId), Vec<CellId>> = HashMap::new();
+        for (c, t) in mesh.triangles.iter().enumerate() {
+            for j in 0..3 {
+                edges
+                    .entry(key(t[j], t[(j + 1) % 3]))
+                    .or_default()
+                    .push(c as CellId);
             }
-            frac_count[v as usize] += 1;
         }
-    }
-    let mut bdry_count = vec![0usize; n_nodes];
-    for (k, v) in &edges {
-        if v.len() == 1 {
-            bdry_count[k.0 as usize] += 1;
-            bdry_count[k.1 as usize] += 1;
+        let frac: HashSet<(NodeId, NodeId)> = topo
+            .cells
+            .iter()
+            .map(|f| key(f.nodes[0], f.nodes[1]))
+            .collect();
+        if frac.len() != topo.cells.len() {
+            return Err("two fracture cells are the same mesh edge".into());
         }
+        let mut frac_count = vec![0usize; n_nodes];
+        for f in &topo.cells {
+            for &v in &f.nodes {
+                if v as usize >= n_nodes {
+                    return Err(format!("fracture cell node {v} out of range"));
+                }
+                frac_count[v as usize] += 1;
+            }
+        }
+        let mut bdry_count = vec![0usize; n_nodes];
+        for (k, v) in &edges {
+            if v.len() == 1 {
+                bdry_count[k.0 as usize] += 1;
+                bdry_count[k.1 as usize] += 1;
+            }
+        }
+        Ok(Census {
+            edges,
+            frac,
+            frac_count,
+            bdry_count,
+        })
     }
-    let is_tip = |v: NodeId| frac_count[v as usize] == 1 && bdry_count[v as usize] == 0;
-    for (k, v) in &edges {
+
+    /// A tip: one fracture cell and no boundary edge at node `v`.
+    fn is_tip(&self, v: NodeId) -> bool {
+        self.frac_count[v as usize] == 1 && self.bdry_count[v as usize] == 0
+    }
+}
+
+/// Across each interior non-fracture edge the two triangles use the same copies of both nodes;
+/// across a fracture edge not the same pair (unless both ends are tips).
+fn check_edge_copies(mesh: &Mesh, topo: &FractureTopology, census: &Census) -> Result<(), String> {
+    for (k, v) in &census.edges {
         if v.len() != 2 {
             continue;
         }
@@ -141,8 +204,8 @@ pub fn check_invariants(mesh: &Mesh, topo: &FractureTopology) -> Result<(), Stri
             )
         };
         let (p1, p2) = (pair(c1), pair(c2));
-        if frac.contains(k) {
-            if p1 == p2 && !(is_tip(k.0) && is_tip(k.1)) {
+        if census.frac.contains(k) {
+            if p1 == p2 && !(census.is_tip(k.0) && census.is_tip(k.1)) {
                 return Err(format!(
                     "triangles {c1} and {c2} use the same copies {p1:?} across fracture edge {k:?}: connected across the fracture"
                 ));
@@ -153,48 +216,64 @@ pub fn check_invariants(mesh: &Mesh, topo: &FractureTopology) -> Result<(), Stri
             ));
         }
     }
+    Ok(())
+}
 
-    // Sectors around each node, by a search over the node's triangles.
+/// The sectors around `node`: for each triangle of `around` (the triangles at `node`) the index of
+/// its sector, found by a search through shared non-fracture edges; and the number of sectors.
+fn node_sectors(
+    mesh: &Mesh,
+    census: &Census,
+    node: usize,
+    around: &[CellId],
+) -> (Vec<usize>, usize) {
+    let mut comp = vec![usize::MAX; around.len()];
+    let mut n_comp = 0;
+    for s in 0..around.len() {
+        if comp[s] != usize::MAX {
+            continue;
+        }
+        comp[s] = n_comp;
+        let mut stack = vec![s];
+        while let Some(i) = stack.pop() {
+            let t = mesh.triangles[around[i] as usize];
+            for &w in &t {
+                if w as usize == node {
+                    continue;
+                }
+                let e = key(node as NodeId, w);
+                if census.frac.contains(&e) {
+                    continue;
+                }
+                for &nb in &census.edges[&e] {
+                    let j = around.iter().position(|&x| x == nb).unwrap();
+                    if comp[j] == usize::MAX {
+                        comp[j] = n_comp;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        n_comp += 1;
+    }
+    (comp, n_comp)
+}
+
+/// The copies of each node are exactly its sectors: as many copies as sectors (and as the closed
+/// formula says), one copy per sector, and no copy in two sectors.
+fn check_sectors(mesh: &Mesh, topo: &FractureTopology, census: &Census) -> Result<(), String> {
+    let n_nodes = mesh.points.len();
     let mut node_cells: Vec<Vec<CellId>> = vec![Vec::new(); n_nodes];
     for (c, t) in mesh.triangles.iter().enumerate() {
         for &v in t {
             node_cells[v as usize].push(c as CellId);
         }
     }
-    for node in 0..n_nodes {
-        let around = &node_cells[node];
+    for (node, around) in node_cells.iter().enumerate() {
         if around.is_empty() {
             continue;
         }
-        let mut comp = vec![usize::MAX; around.len()];
-        let mut n_comp = 0;
-        for s in 0..around.len() {
-            if comp[s] != usize::MAX {
-                continue;
-            }
-            comp[s] = n_comp;
-            let mut stack = vec![s];
-            while let Some(i) = stack.pop() {
-                let t = mesh.triangles[around[i] as usize];
-                for &w in &t {
-                    if w as usize == node {
-                        continue;
-                    }
-                    let e = key(node as NodeId, w);
-                    if frac.contains(&e) {
-                        continue;
-                    }
-                    for &nb in &edges[&e] {
-                        let j = around.iter().position(|&x| x == nb).unwrap();
-                        if comp[j] == usize::MAX {
-                            comp[j] = n_comp;
-                            stack.push(j);
-                        }
-                    }
-                }
-            }
-            n_comp += 1;
-        }
+        let (comp, n_comp) = node_sectors(mesh, census, node, around);
         let copies = topo.num_copies_of(node as NodeId);
         if copies != n_comp {
             return Err(format!(
@@ -202,8 +281,8 @@ pub fn check_invariants(mesh: &Mesh, topo: &FractureTopology) -> Result<(), Stri
                 mesh.points[node]
             ));
         }
-        let k = frac_count[node];
-        let b = bdry_count[node];
+        let k = census.frac_count[node];
+        let b = census.bdry_count[node];
         let expected = if b == 0 { k.max(1) } else { b / 2 + k };
         if b % 2 == 0 && copies != expected {
             return Err(format!(
@@ -232,99 +311,137 @@ pub fn check_invariants(mesh: &Mesh, topo: &FractureTopology) -> Result<(), Stri
             }
         }
     }
+    Ok(())
+}
 
-    // Fracture cells.
-    for (i, f) in topo.cells.iter().enumerate() {
-        let [a, b] = f.nodes;
-        let Some(inc) = edges.get(&key(a, b)) else {
-            return Err(format!(
-                "fracture cell {i} {:?} is not a mesh edge",
-                f.nodes
-            ));
-        };
-        let Some(minus) = f.minus_cell else {
-            return Err(format!("fracture cell {i} has no - cell"));
-        };
-        if inc.len() != 2
-            || !inc.contains(&f.plus_cell)
-            || !inc.contains(&minus)
-            || f.plus_cell == minus
-        {
-            return Err(format!(
-                "fracture cell {i}: + cell {} and - cell {minus} are not the two triangles {inc:?} of its edge",
-                f.plus_cell
-            ));
-        }
-        let (pa, pb) = (mesh.points[a as usize], mesh.points[b as usize]);
-        let d = [pb[0] - pa[0], pb[1] - pa[1]];
-        let len = d[0].hypot(d[1]);
-        let tol = 1e-12 * len.max(f64::MIN_POSITIVE);
-        if (f.length - len).abs() > tol {
-            return Err(format!("fracture cell {i}: length {} != {len}", f.length));
-        }
-        let mid = [0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])];
-        if (f.midpoint[0] - mid[0]).hypot(f.midpoint[1] - mid[1]) > tol {
-            return Err(format!(
-                "fracture cell {i}: midpoint {:?} != {mid:?}",
-                f.midpoint
-            ));
-        }
-        let n = f.normal;
-        if (n[0].hypot(n[1]) - 1.0).abs() > 1e-12
-            || (n[0] - d[1] / len).abs() > 1e-12
-            || (n[1] + d[0] / len).abs() > 1e-12
-        {
-            return Err(format!(
-                "fracture cell {i}: normal {n:?} is not the unit right normal of {d:?}"
-            ));
-        }
-        let side = |c| {
-            let g = mesh.centroid(c);
-            (g[0] - mid[0]) * n[0] + (g[1] - mid[1]) * n[1]
-        };
-        if side(f.plus_cell) <= 0.0 || side(minus) >= 0.0 {
-            return Err(format!(
-                "fracture cell {i}: normal does not point from the - cell {minus} to the + cell {}",
-                f.plus_cell
-            ));
-        }
-        let fc = topo.face_copies[i];
-        for (s, c) in [(0, f.plus_cell), (1, minus)] {
-            for (e, &v) in f.nodes.iter().enumerate() {
-                if copy_at(mesh, topo, c, v) != Some(fc[s][e]) {
-                    return Err(format!(
-                        "fracture cell {i}: face copy [{s}][{e}] = {} is not the copy of node {v} in cell {c}",
-                        fc[s][e]
-                    ));
-                }
-            }
-        }
+/// Fracture cell `i` is a mesh edge with two triangles, which are its `+` and `-` cells. Returns
+/// the `-` cell.
+fn check_cell_sides(i: usize, f: &FractureCell, census: &Census) -> Result<CellId, String> {
+    let [a, b] = f.nodes;
+    let Some(inc) = census.edges.get(&key(a, b)) else {
+        return Err(format!(
+            "fracture cell {i} {:?} is not a mesh edge",
+            f.nodes
+        ));
+    };
+    let Some(minus) = f.minus_cell else {
+        return Err(format!("fracture cell {i} has no - cell"));
+    };
+    if inc.len() != 2
+        || !inc.contains(&f.plus_cell)
+        || !inc.contains(&minus)
+        || f.plus_cell == minus
+    {
+        return Err(format!(
+            "fracture cell {i}: + cell {} and - cell {minus} are not the two triangles {inc:?} of its edge",
+            f.plus_cell
+        ));
+    }
+    Ok(minus)
+}
+
+/// Fracture cell `i` (`-` cell `minus`): its length and midpoint, and its normal is the unit right
+/// normal of `nodes[0] -> nodes[1]`, pointing from the `-` cell into the `+` cell.
+fn check_cell_geometry(
+    mesh: &Mesh,
+    i: usize,
+    f: &FractureCell,
+    minus: CellId,
+) -> Result<(), String> {
+    let [a, b] = f.nodes;
+    let (pa, pb) = (mesh.points[a as usize], mesh.points[b as usize]);
+    let d = [pb[0] - pa[0], pb[1] - pa[1]];
+    let len = d[0].hypot(d[1]);
+    let tol = 1e-12 * len.max(f64::MIN_POSITIVE);
+    if (f.length - len).abs() > tol {
+        return Err(format!("fracture cell {i}: length {} != {len}", f.length));
+    }
+    let mid = [0.5 * (pa[0] + pb[0]), 0.5 * (pa[1] + pb[1])];
+    if (f.midpoint[0] - mid[0]).hypot(f.midpoint[1] - mid[1]) > tol {
+        return Err(format!(
+            "fracture cell {i}: midpoint {:?} != {mid:?}",
+            f.midpoint
+        ));
+    }
+    let n = f.normal;
+    if (n[0].hypot(n[1]) - 1.0).abs() > 1e-12
+        || (n[0] - d[1] / len).abs() > 1e-12
+        || (n[1] + d[0] / len).abs() > 1e-12
+    {
+        return Err(format!(
+            "fracture cell {i}: normal {n:?} is not the unit right normal of {d:?}"
+        ));
+    }
+    let side = |c| {
+        let g = mesh.centroid(c);
+        (g[0] - mid[0]) * n[0] + (g[1] - mid[1]) * n[1]
+    };
+    if side(f.plus_cell) <= 0.0 || side(minus) >= 0.0 {
+        return Err(format!(
+            "fracture cell {i}: normal does not point from the - cell {minus} to the + cell {}",
+            f.plus_cell
+        ));
+    }
+    Ok(())
+}
+
+/// The face copies of fracture cell `i` (`-` cell `minus`) are the copies its `+` and `-` cells
+/// use, and the `+` and `-` copies of an end node coincide exactly at a tip.
+fn check_cell_face_copies(
+    mesh: &Mesh,
+    topo: &FractureTopology,
+    census: &Census,
+    i: usize,
+    f: &FractureCell,
+    minus: CellId,
+) -> Result<(), String> {
+    let fc = topo.face_copies[i];
+    for (s, c) in [(0, f.plus_cell), (1, minus)] {
         for (e, &v) in f.nodes.iter().enumerate() {
-            let same = fc[0][e] == fc[1][e];
-            if is_tip(v) != same {
+            if copy_at(mesh, topo, c, v) != Some(fc[s][e]) {
                 return Err(format!(
-                    "fracture cell {i}: node {v} ({}) has + copy {} and - copy {}",
-                    if is_tip(v) { "a tip" } else { "not a tip" },
-                    fc[0][e],
-                    fc[1][e]
+                    "fracture cell {i}: face copy [{s}][{e}] = {} is not the copy of node {v} in cell {c}",
+                    fc[s][e]
                 ));
             }
         }
     }
+    for (e, &v) in f.nodes.iter().enumerate() {
+        let same = fc[0][e] == fc[1][e];
+        if census.is_tip(v) != same {
+            return Err(format!(
+                "fracture cell {i}: node {v} ({}) has + copy {} and - copy {}",
+                if census.is_tip(v) {
+                    "a tip"
+                } else {
+                    "not a tip"
+                },
+                fc[0][e],
+                fc[1][e]
+            ));
+        }
+    }
+    Ok(())
+}
 
-    // Node lists.
+/// `tips`, `boundary_ends`, `junctions` and `node_fracture_cells` match the fracture cells at
+/// each node.
+fn check_node_lists(mesh: &Mesh, topo: &FractureTopology, census: &Census) -> Result<(), String> {
+    let n_nodes = mesh.points.len();
     let mut cells_at: Vec<Vec<u32>> = vec![Vec::new(); n_nodes];
     for (i, f) in topo.cells.iter().enumerate() {
         for &v in &f.nodes {
             cells_at[v as usize].push(i as u32);
         }
     }
-    let tips: Vec<NodeId> = (0..n_nodes as NodeId).filter(|&v| is_tip(v)).collect();
+    let tips: Vec<NodeId> = (0..n_nodes as NodeId)
+        .filter(|&v| census.is_tip(v))
+        .collect();
     if tips != topo.tips {
         return Err(format!("tips {:?} != expected {tips:?}", topo.tips));
     }
     let ends: Vec<NodeId> = (0..n_nodes as NodeId)
-        .filter(|&v| frac_count[v as usize] > 0 && bdry_count[v as usize] > 0)
+        .filter(|&v| census.frac_count[v as usize] > 0 && census.bdry_count[v as usize] > 0)
         .collect();
     if ends != topo.boundary_ends {
         return Err(format!(
