@@ -294,13 +294,35 @@ pub(crate) fn build_indexed(
     index: &EdgeIndex,
     fracture_edges: &[([NodeId; 2], u32)],
 ) -> Result<FractureTopology, FractureError> {
-    let n_nodes = mesh.points.len();
-    let n_cells = mesh.triangles.len();
     validate_mesh(mesh, index)?;
     let on_boundary = boundary_nodes(mesh, index);
-    let pt = |v: NodeId| mesh.points[v as usize];
+    let frac_index = validate_fracture_edges(mesh, index, fracture_edges)?;
+    let mut dsu = sector_corners(mesh, index, &frac_index);
+    let copies = number_copies(mesh, &mut dsu);
+    let sides = fracture_sides(mesh, index, fracture_edges, &copies.corner_copy)?;
+    let lists = node_lists(sides.per_node, &on_boundary);
+    Ok(FractureTopology {
+        cells: sides.cells,
+        corner_copy: copies.corner_copy,
+        copy_node: copies.copy_node,
+        node_first_copy: copies.node_first_copy,
+        face_copies: sides.face_copies,
+        junctions: lists.junctions,
+        node_fracture_cells: lists.node_fracture_cells,
+        tips: lists.tips,
+        boundary_ends: lists.boundary_ends,
+    })
+}
 
-    // Validate the fracture edges.
+/// Checks the fracture edges (nodes in range, two distinct nodes, an interior mesh edge, listed
+/// once) and returns the index of each one's mesh edge (sorted node pair) in `fracture_edges`.
+fn validate_fracture_edges(
+    mesh: &Mesh,
+    index: &EdgeIndex,
+    fracture_edges: &[([NodeId; 2], u32)],
+) -> Result<HashMap<(NodeId, NodeId), usize>, FractureError> {
+    let n_nodes = mesh.points.len();
+    let pt = |v: NodeId| mesh.points[v as usize];
     let mut frac_index: HashMap<(NodeId, NodeId), usize> = HashMap::new();
     for (i, &([a, b], f)) in fracture_edges.iter().enumerate() {
         for v in [a, b] {
@@ -357,9 +379,17 @@ pub(crate) fn build_indexed(
         }
         frac_index.insert(key(a, b), i);
     }
+    Ok(frac_index)
+}
 
-    // Sector rule: union the corners of the same node across every interior non-fracture edge.
-    let mut dsu = Dsu::new(3 * n_cells);
+/// The sector rule: the corners (`3 * cell + local vertex`) of the same node united across every
+/// interior edge that is not a fracture edge (a key of `frac_index`).
+fn sector_corners(
+    mesh: &Mesh,
+    index: &EdgeIndex,
+    frac_index: &HashMap<(NodeId, NodeId), usize>,
+) -> Dsu {
+    let mut dsu = Dsu::new(3 * mesh.triangles.len());
     for (k, v) in index.edges() {
         if v.len() != 2 || frac_index.contains_key(&k) {
             continue;
@@ -373,8 +403,13 @@ pub(crate) fn build_indexed(
             );
         }
     }
+    dsu
+}
 
-    // Corners by node (CSR), in (cell, local vertex) order.
+/// The corners (`3 * cell + local vertex`) of each node in (cell, local vertex) order, as CSR:
+/// `(start, corners)`, the corners of node `i` being `corners[start[i]..start[i + 1]]`.
+fn corners_by_node(mesh: &Mesh) -> (Vec<u32>, Vec<u32>) {
+    let n_nodes = mesh.points.len();
     let mut start = vec![0u32; n_nodes + 1];
     for t in &mesh.triangles {
         for &v in t {
@@ -385,16 +420,29 @@ pub(crate) fn build_indexed(
         start[i + 1] += start[i];
     }
     let mut fill = start.clone();
-    let mut corners = vec![0u32; 3 * n_cells];
+    let mut corners = vec![0u32; 3 * mesh.triangles.len()];
     for (c, t) in mesh.triangles.iter().enumerate() {
         for (k, &v) in t.iter().enumerate() {
             corners[fill[v as usize] as usize] = (3 * c + k) as u32;
             fill[v as usize] += 1;
         }
     }
+    (start, corners)
+}
 
-    // Number the copies node by node.
-    let mut corner_copy = vec![[0u32; 3]; n_cells];
+/// The copy numbering of [`FractureTopology`]: the fields of that name.
+struct Copies {
+    corner_copy: Vec<[u32; 3]>,
+    copy_node: Vec<NodeId>,
+    node_first_copy: Vec<u32>,
+}
+
+/// Numbers the copies node by node, one per sector (a root of `dsu`) in the order of the sector's
+/// first corner; a node in no triangle gets one copy, used by no corner.
+fn number_copies(mesh: &Mesh, dsu: &mut Dsu) -> Copies {
+    let n_nodes = mesh.points.len();
+    let (start, corners) = corners_by_node(mesh);
+    let mut corner_copy = vec![[0u32; 3]; mesh.triangles.len()];
     let mut copy_node: Vec<NodeId> = Vec::with_capacity(n_nodes);
     let mut node_first_copy = Vec::with_capacity(n_nodes + 1);
     let mut roots: Vec<(u32, u32)> = Vec::new(); // (root, copy) for the current node
@@ -421,11 +469,34 @@ pub(crate) fn build_indexed(
         }
     }
     node_first_copy.push(copy_node.len() as u32);
+    Copies {
+        corner_copy,
+        copy_node,
+        node_first_copy,
+    }
+}
 
-    // Fracture cells, sides and face copies.
+/// The fracture cells with their sides, their face copies, and the fracture cells at each node.
+struct Sides {
+    cells: Vec<FractureCell>,
+    face_copies: Vec<[[u32; 2]; 2]>,
+    /// Per node: the fracture cells ending there, in cell order.
+    per_node: Vec<Vec<u32>>,
+}
+
+/// The fracture cell of each (validated) fracture edge: its `+` and `-` triangles (from the
+/// orientation of the edge in each), normal, length and midpoint, and the face copies that
+/// `corner_copy` gives its ends on each side. Errors when both triangles are on one side.
+fn fracture_sides(
+    mesh: &Mesh,
+    index: &EdgeIndex,
+    fracture_edges: &[([NodeId; 2], u32)],
+    corner_copy: &[[u32; 3]],
+) -> Result<Sides, FractureError> {
+    let pt = |v: NodeId| mesh.points[v as usize];
     let mut cells = Vec::with_capacity(fracture_edges.len());
     let mut face_copies = Vec::with_capacity(fracture_edges.len());
-    let mut per_node: Vec<Vec<u32>> = vec![Vec::new(); n_nodes];
+    let mut per_node: Vec<Vec<u32>> = vec![Vec::new(); mesh.points.len()];
     for (i, &([a, b], f)) in fracture_edges.iter().enumerate() {
         let inc = index.get(key(a, b)).unwrap_or_default();
         let mut plus = None;
@@ -469,7 +540,24 @@ pub(crate) fn build_indexed(
         per_node[a as usize].push(i as u32);
         per_node[b as usize].push(i as u32);
     }
+    Ok(Sides {
+        cells,
+        face_copies,
+        per_node,
+    })
+}
 
+/// The node lists of [`FractureTopology`]: the fields of that name.
+struct NodeLists {
+    junctions: Vec<(NodeId, Vec<u32>)>,
+    node_fracture_cells: Vec<(NodeId, Vec<u32>)>,
+    tips: Vec<NodeId>,
+    boundary_ends: Vec<NodeId>,
+}
+
+/// Junctions, nodes with several fracture cells, tips and boundary ends from the fracture cells
+/// at each node (`per_node`) and the outer boundary's nodes.
+fn node_lists(per_node: Vec<Vec<u32>>, on_boundary: &[bool]) -> NodeLists {
     let mut junctions = Vec::new();
     let mut node_fracture_cells = Vec::new();
     let mut tips = Vec::new();
@@ -491,18 +579,12 @@ pub(crate) fn build_indexed(
             node_fracture_cells.push((node, fc));
         }
     }
-
-    Ok(FractureTopology {
-        cells,
-        corner_copy,
-        copy_node,
-        node_first_copy,
-        face_copies,
+    NodeLists {
         junctions,
         node_fracture_cells,
         tips,
         boundary_ends,
-    })
+    }
 }
 
 /// The fracture edge list of a mesh: the pieces of the mesher's `extra_segments`
