@@ -3,12 +3,14 @@
 //! copies, and the check that no piece of the body is cut loose.
 
 use super::{build_indexed, cut_pieces_indexed, split_mesh, EdgeIndex, FractureTopology};
-use crate::case::{Case, FracturePermeability};
+use crate::case::{Case, Fracture, FracturePermeability};
 use crate::dof::PlateSpec;
-use crate::mesh::Mesh;
+use crate::mesh::{CellId, Mesh};
+use crate::physics::flow::dfm::{ConnKind, Dfm, DfmConnection};
 use crate::physics::interface::{FaceGeometry, FaceLaw};
 use crate::physics::mechanics;
 use crate::system::{ApertureCoupling, ConnLaw, FlowData, FractureMechanics, MechanicsData};
+use std::collections::HashMap;
 
 /// The split-node part of a scene.
 pub struct SplitScene {
@@ -35,10 +37,11 @@ pub fn build_split(
     let topo =
         build_indexed(mesh, &index, &edges).map_err(|e| format!("{src}: [[fracture]]: {e}"))?;
     let seg_frac = crate::scene::segment_fractures(case);
-    let frac_of = |k: usize| &case.fractures[seg_frac[edges[k].1 as usize]];
-    let p0 = case.flow.initial_pressure;
+    // The case fracture of each fracture cell.
+    let fracs: Vec<&Fracture> = (0..topo.cells.len())
+        .map(|k| &case.fractures[seg_frac[edges[k].1 as usize]])
+        .collect();
 
-    let nf = topo.cells.len();
     let geometry: Vec<FaceGeometry> = topo
         .cells
         .iter()
@@ -47,85 +50,126 @@ pub fn build_split(
             length: c.length,
         })
         .collect();
-    let law: Vec<FaceLaw> = (0..nf)
-        .map(|k| {
-            let f = frac_of(k);
-            FaceLaw {
-                kn: f.normal_stiffness,
-                ks: f.shear_stiffness,
-                biot: f.biot_coefficient,
-                aperture: f.aperture,
-                contact: f.contact_stiffness,
-            }
-        })
-        .collect();
+    let law = face_laws(&fracs);
     let prescribed = if flow.is_none() {
-        (0..nf)
-            .map(|k| frac_of(k).pressure.map(|p| p - p0).unwrap_or(0.0))
+        let p0 = case.flow.initial_pressure;
+        fracs
+            .iter()
+            .map(|f| f.pressure.map(|p| p - p0).unwrap_or(0.0))
             .collect()
     } else {
         Vec::new()
     };
 
-    // Pieces cut loose: no displacement condition and no normal stiffness on any of their faces.
     let pieces = cut_pieces_indexed(mesh, &index, &topo);
     drop(index);
     if pieces.len() > 1 && plates.is_empty() {
-        let mut piece_of = vec![0usize; mesh.num_cells()];
-        for (i, p) in pieces.iter().enumerate() {
-            for &c in p {
-                piece_of[c as usize] = i;
-            }
-        }
-        for (i, p) in pieces.iter().enumerate() {
-            let mut nodes: Vec<u32> = p.iter().flat_map(|&c| mesh.triangles[c as usize]).collect();
-            nodes.sort_unstable();
-            nodes.dedup();
-            let dir = &mech.dirichlet;
-            let constraints = nodes.iter().flat_map(|&v| {
-                (0..2)
-                    .filter(move |&c| dir[2 * v as usize + c].is_some())
-                    .map(move |c| (mesh.points[v as usize], c))
-            });
-            let Some(mode) = mechanics::unconstrained_rigid_modes(constraints) else {
-                continue;
-            };
-            let bounding: Vec<usize> = (0..nf)
-                .filter(|&k| {
-                    let c = &topo.cells[k];
-                    piece_of[c.plus_cell as usize] == i
-                        || c.minus_cell.is_some_and(|m| piece_of[m as usize] == i)
-                })
-                .collect();
-            if bounding.iter().all(|&k| law[k].kn == 0.0) {
-                let mut names: Vec<&str> =
-                    bounding.iter().map(|&k| frac_of(k).name.as_str()).collect();
-                names.sort_unstable();
-                names.dedup();
-                let area_centroid = p.iter().fold([0.0, 0.0, 0.0], |a, &c| {
-                    let x = mesh.cell_coords(c);
-                    let ar = crate::geometry::signed_area(x[0], x[1], x[2]).abs();
-                    let g = crate::geometry::centroid(&x);
-                    [a[0] + ar, a[1] + ar * g[0], a[2] + ar * g[1]]
-                });
-                return Err(format!(
-                    "{src}: the fractures cut the body into {} pieces and piece {} ({} triangles around ({:.4}, {:.4}), bounded by fracture(s) {}) has no displacement condition and only faces with normal_stiffness = 0, so it can move freely ({mode}); give those fractures a normal_stiffness > 0, or prescribe a displacement on a boundary part of that piece",
-                    pieces.len(),
-                    i + 1,
-                    p.len(),
-                    area_centroid[1] / area_centroid[0],
-                    area_centroid[2] / area_centroid[0],
-                    names
-                        .iter()
-                        .map(|n| format!("`{n}`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ));
-            }
+        check_pieces_held(&src, mesh, &mech.dirichlet, &topo, &law, &fracs, &pieces)?;
+    }
+    move_to_copies(&topo, mech, plates);
+
+    let coupling = flow
+        .and_then(|f| f.fractures.as_ref())
+        .map(|fr| aperture_coupling(&topo, &law, &fracs, &fr.dfm));
+
+    let split = split_mesh(mesh, &topo);
+    let faces = FractureMechanics {
+        faces: topo.face_copies.clone(),
+        geometry,
+        law,
+        prescribed,
+        owner: Vec::new(),
+        coupling,
+    };
+    Ok(SplitScene {
+        topo,
+        mesh: split,
+        faces,
+    })
+}
+
+/// The face law of each fracture cell, from its case fracture (`fracs[k]`).
+fn face_laws(fracs: &[&Fracture]) -> Vec<FaceLaw> {
+    fracs
+        .iter()
+        .map(|f| FaceLaw {
+            kn: f.normal_stiffness,
+            ks: f.shear_stiffness,
+            biot: f.biot_coefficient,
+            aperture: f.aperture,
+            contact: f.contact_stiffness,
+        })
+        .collect()
+}
+
+/// No piece of the body is cut loose: a piece (of `pieces`, cut by the fractures) that the
+/// displacement conditions `dirichlet` (per node and component) leave free to move rigidly must
+/// have a face with a normal stiffness; else the error names the piece and its fractures.
+fn check_pieces_held(
+    src: &str,
+    mesh: &Mesh,
+    dirichlet: &[Option<f64>],
+    topo: &FractureTopology,
+    law: &[FaceLaw],
+    fracs: &[&Fracture],
+    pieces: &[Vec<CellId>],
+) -> Result<(), String> {
+    let mut piece_of = vec![0usize; mesh.num_cells()];
+    for (i, p) in pieces.iter().enumerate() {
+        for &c in p {
+            piece_of[c as usize] = i;
         }
     }
+    for (i, p) in pieces.iter().enumerate() {
+        let mut nodes: Vec<u32> = p.iter().flat_map(|&c| mesh.triangles[c as usize]).collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        let constraints = nodes.iter().flat_map(|&v| {
+            (0..2)
+                .filter(move |&c| dirichlet[2 * v as usize + c].is_some())
+                .map(move |c| (mesh.points[v as usize], c))
+        });
+        let Some(mode) = mechanics::unconstrained_rigid_modes(constraints) else {
+            continue;
+        };
+        let bounding: Vec<usize> = (0..topo.cells.len())
+            .filter(|&k| {
+                let c = &topo.cells[k];
+                piece_of[c.plus_cell as usize] == i
+                    || c.minus_cell.is_some_and(|m| piece_of[m as usize] == i)
+            })
+            .collect();
+        if bounding.iter().all(|&k| law[k].kn == 0.0) {
+            let mut names: Vec<&str> = bounding.iter().map(|&k| fracs[k].name.as_str()).collect();
+            names.sort_unstable();
+            names.dedup();
+            let area_centroid = p.iter().fold([0.0, 0.0, 0.0], |a, &c| {
+                let x = mesh.cell_coords(c);
+                let ar = crate::geometry::signed_area(x[0], x[1], x[2]).abs();
+                let g = crate::geometry::centroid(&x);
+                [a[0] + ar, a[1] + ar * g[0], a[2] + ar * g[1]]
+            });
+            return Err(format!(
+                "{src}: the fractures cut the body into {} pieces and piece {} ({} triangles around ({:.4}, {:.4}), bounded by fracture(s) {}) has no displacement condition and only faces with normal_stiffness = 0, so it can move freely ({mode}); give those fractures a normal_stiffness > 0, or prescribe a displacement on a boundary part of that piece",
+                pieces.len(),
+                i + 1,
+                p.len(),
+                area_centroid[1] / area_centroid[0],
+                area_centroid[2] / area_centroid[0],
+                names
+                    .iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+    }
+    Ok(())
+}
 
-    // Node data to copies: every copy of a node inherits its conditions.
+/// Moves the node data to the copies: every copy of a node inherits its displacement conditions,
+/// and a plate holds every copy of its nodes.
+fn move_to_copies(topo: &FractureTopology, mech: &mut MechanicsData, plates: &mut [PlateSpec]) {
     let ncopies = topo.num_copies();
     let mut dirichlet = vec![None; 2 * ncopies];
     let mut dirichlet_exact = vec![false; 2 * ncopies];
@@ -147,73 +191,77 @@ pub fn build_split(
             })
             .collect();
     }
+}
 
-    let coupling = flow.and_then(|f| f.fractures.as_ref()).map(|fr| {
-        let cubic: Vec<bool> = (0..nf)
-            .map(|k| frac_of(k).permeability == FracturePermeability::CubicLaw)
-            .collect();
-        let permeability = (0..nf)
-            .map(|k| {
-                let f = frac_of(k);
-                f.permeability.value(f.aperture)
-            })
-            .collect();
-        let volume_change = (0..nf).map(|k| frac_of(k).volume_change).collect();
-        let groups: std::collections::HashMap<u32, &Vec<u32>> = topo
-            .node_fracture_cells
-            .iter()
-            .map(|(v, cells)| (*v, cells))
-            .collect();
-        let connections = fr
-            .dfm
-            .connections
-            .iter()
-            .map(|c| match c.kind {
-                crate::physics::flow::dfm::ConnKind::MatrixFracture => {
-                    cubic[c.b as usize].then(|| {
-                        // alpha_f at w0 with the cubic law: 2 L (w0^2/12) / w0 = L w0 / 6.
-                        let k = c.b as usize;
-                        let alpha_f = topo.cells[k].length * law[k].aperture / 6.0;
-                        ConnLaw::MatrixFracture {
-                            inv_alpha_matrix: (1.0 / c.transmissibility - 1.0 / alpha_f).max(0.0),
-                        }
-                    })
+/// The dependence of the fracture flow on the opening: per fracture cell its law (cubic or fixed
+/// permeability, volume change), and per connection of `dfm` its law when it involves a cubic-law
+/// cell.
+fn aperture_coupling(
+    topo: &FractureTopology,
+    law: &[FaceLaw],
+    fracs: &[&Fracture],
+    dfm: &Dfm,
+) -> ApertureCoupling {
+    let cubic: Vec<bool> = fracs
+        .iter()
+        .map(|f| f.permeability == FracturePermeability::CubicLaw)
+        .collect();
+    let permeability = fracs
+        .iter()
+        .map(|f| f.permeability.value(f.aperture))
+        .collect();
+    let volume_change = fracs.iter().map(|f| f.volume_change).collect();
+    let groups: HashMap<u32, &Vec<u32>> = topo
+        .node_fracture_cells
+        .iter()
+        .map(|(v, cells)| (*v, cells))
+        .collect();
+    let connections = dfm
+        .connections
+        .iter()
+        .map(|c| connection_law(topo, law, &cubic, &groups, c))
+        .collect();
+    ApertureCoupling {
+        cubic,
+        volume_change,
+        permeability,
+        connections,
+    }
+}
+
+/// The law of DFM connection `c` when it involves a cubic-law cell (`cubic`), else `None`: the
+/// matrix half transmissibility of a matrix-fracture connection, the fracture cells at the shared
+/// node (`groups`) of a fracture-fracture one.
+fn connection_law(
+    topo: &FractureTopology,
+    law: &[FaceLaw],
+    cubic: &[bool],
+    groups: &HashMap<u32, &Vec<u32>>,
+    c: &DfmConnection,
+) -> Option<ConnLaw> {
+    match c.kind {
+        ConnKind::MatrixFracture => {
+            cubic[c.b as usize].then(|| {
+                // alpha_f at w0 with the cubic law: 2 L (w0^2/12) / w0 = L w0 / 6.
+                let k = c.b as usize;
+                let alpha_f = topo.cells[k].length * law[k].aperture / 6.0;
+                ConnLaw::MatrixFracture {
+                    inv_alpha_matrix: (1.0 / c.transmissibility - 1.0 / alpha_f).max(0.0),
                 }
-                crate::physics::flow::dfm::ConnKind::FractureFracture => {
-                    let (na, nb) = (
-                        topo.cells[c.a as usize].nodes,
-                        topo.cells[c.b as usize].nodes,
-                    );
-                    let shared = na.iter().copied().find(|v| nb.contains(v));
-                    let group = shared.and_then(|v| groups.get(&v)).map(|g| (*g).clone());
-                    group
-                        .filter(|g| g.iter().any(|&k| cubic[k as usize]))
-                        .map(|group| ConnLaw::FractureFracture { group })
-                }
             })
-            .collect();
-        ApertureCoupling {
-            cubic,
-            volume_change,
-            permeability,
-            connections,
         }
-    });
-
-    let split = split_mesh(mesh, &topo);
-    let faces = FractureMechanics {
-        faces: topo.face_copies.clone(),
-        geometry,
-        law,
-        prescribed,
-        owner: Vec::new(),
-        coupling,
-    };
-    Ok(SplitScene {
-        topo,
-        mesh: split,
-        faces,
-    })
+        ConnKind::FractureFracture => {
+            let (na, nb) = (
+                topo.cells[c.a as usize].nodes,
+                topo.cells[c.b as usize].nodes,
+            );
+            let shared = na.iter().copied().find(|v| nb.contains(v));
+            let group = shared.and_then(|v| groups.get(&v)).map(|g| (*g).clone());
+            group
+                .filter(|g| g.iter().any(|&k| cubic[k as usize]))
+                .map(|group| ConnLaw::FractureFracture { group })
+        }
+    }
 }
 
 #[cfg(test)]
