@@ -253,53 +253,96 @@ pub fn build_tpfa_with(
             reason: "must be in (0, 1]",
         });
     }
-    let num_cells = mesh.num_cells();
-    let mut volumes = Vec::with_capacity(num_cells);
-    let mut circ = Vec::with_capacity(num_cells);
-    let mut cent = Vec::with_capacity(num_cells);
-    let mut perms = Vec::with_capacity(num_cells);
-    for c in 0..num_cells as CellId {
-        let t = mesh.triangles[c as usize];
-        if t.iter().any(|&n| n as usize >= mesh.num_nodes()) {
-            return Err(FlowError::DegenerateCell {
-                cell: c,
-                area: f64::NAN,
-            });
+    let cells = CellData::of(mesh, permeability)?;
+    let interior = interior_faces(mesh, &cells, options)?;
+    let (boundary_faces, non_gabriel_boundary_faces) =
+        boundary_faces(mesh, &cells, options, &interior.one_sided)?;
+    let cell_centres = match options.centre {
+        CellCentre::Circumcentre => cells.circ,
+        CellCentre::Centroid => cells.cent,
+    };
+    Ok(Tpfa {
+        faces: interior.faces,
+        boundary_faces,
+        cell_centres,
+        cell_volumes: cells.volumes,
+        centre: options.centre,
+        cocircular_faces: interior.cocircular_faces,
+        non_gabriel_boundary_faces,
+    })
+}
+
+/// Per cell: volume, circumcentre, centroid and permeability tensor.
+struct CellData {
+    volumes: Vec<f64>,
+    circ: Vec<[f64; 2]>,
+    cent: Vec<[f64; 2]>,
+    perms: Vec<[[f64; 2]; 2]>,
+}
+
+impl CellData {
+    /// The cell data of `mesh`; errors on a node out of range, a clockwise or degenerate triangle
+    /// or a bad permeability, cell by cell.
+    fn of(
+        mesh: &Mesh,
+        permeability: &dyn Fn(CellId) -> [[f64; 2]; 2],
+    ) -> Result<CellData, FlowError> {
+        let num_cells = mesh.num_cells();
+        let mut volumes = Vec::with_capacity(num_cells);
+        let mut circ = Vec::with_capacity(num_cells);
+        let mut cent = Vec::with_capacity(num_cells);
+        let mut perms = Vec::with_capacity(num_cells);
+        for c in 0..num_cells as CellId {
+            let t = mesh.triangles[c as usize];
+            if t.iter().any(|&n| n as usize >= mesh.num_nodes()) {
+                return Err(FlowError::DegenerateCell {
+                    cell: c,
+                    area: f64::NAN,
+                });
+            }
+            let x = mesh.cell_coords(c);
+            let area = signed_area(x[0], x[1], x[2]);
+            if !(area.is_finite() && area > 0.0) {
+                return Err(FlowError::DegenerateCell { cell: c, area });
+            }
+            let k = permeability(c);
+            check_permeability(c, k)?;
+            volumes.push(area);
+            circ.push(circumcentre(&x));
+            cent.push(centroid(&x));
+            perms.push(k);
         }
-        let x = mesh.cell_coords(c);
-        let area = signed_area(x[0], x[1], x[2]);
-        if !(area.is_finite() && area > 0.0) {
-            return Err(FlowError::DegenerateCell { cell: c, area });
-        }
-        let k = permeability(c);
-        check_permeability(c, k)?;
-        volumes.push(area);
-        circ.push(circumcentre(&x));
-        cent.push(centroid(&x));
-        perms.push(k);
+        Ok(CellData {
+            volumes,
+            circ,
+            cent,
+            perms,
+        })
     }
 
-    // Edge -> (cell, local edge) incidences, sorted by edge (then cell): each edge's incidences
-    // are a contiguous run, visited in edge order (deterministic face order and error reports).
-    // A sorted list rather than a hash map of vectors: 5x faster at a million cells.
-    let incidences = mesh.edge_incidences();
-
-    let side = |cell: CellId, e: usize| -> Result<(Side, [f64; 2], [f64; 2], f64), FlowError> {
+    /// Local edge `e` of `cell` seen from that cell: its [`Side`], the edge midpoint, the unit
+    /// normal out of the cell and the edge length. Errors (centroids) on a non-positive centroid
+    /// half transmissibility.
+    fn side(
+        &self,
+        mesh: &Mesh,
+        centre: CellCentre,
+        cell: CellId,
+        e: usize,
+    ) -> Result<(Side, [f64; 2], [f64; 2], f64), FlowError> {
         let x = mesh.cell_coords(cell);
         let (a, b) = (x[e], x[(e + 1) % 3]);
         let n = edge_outward_normal(a, b);
         let m = midpoint(a, b);
         let area_len = length(a, b);
-        let k = &perms[cell as usize];
+        let k = &self.perms[cell as usize];
         let kn = mat_vec(k, n);
-        let g = cent[cell as usize];
+        let g = self.cent[cell as usize];
         let fvec = [m[0] - g[0], m[1] - g[1]];
         let big_d2 = dot(fvec, fvec);
         let alpha_centroid = area_len * dot(kn, fvec) / big_d2;
         let t = mesh.triangles[cell as usize];
-        if options.centre == CellCentre::Centroid
-            && (alpha_centroid.is_nan() || alpha_centroid <= 0.0)
-        {
+        if centre == CellCentre::Centroid && (alpha_centroid.is_nan() || alpha_centroid <= 0.0) {
             return Err(FlowError::NonPositiveHalfTransmissibility {
                 cell,
                 nodes: [t[e], t[(e + 1) % 3]],
@@ -310,7 +353,7 @@ pub fn build_tpfa_with(
             Side {
                 cell,
                 k_normal: dot(kn, n),
-                d_circ: signed_distance_to_line(circ[cell as usize], m, n),
+                d_circ: signed_distance_to_line(self.circ[cell as usize], m, n),
                 d_centroid_normal: signed_distance_to_line(g, m, n),
                 alpha_centroid,
             },
@@ -318,10 +361,31 @@ pub fn build_tpfa_with(
             n,
             area_len,
         ))
-    };
+    }
+}
 
+/// The interior faces of a mesh, and its edges with one cell.
+struct Interior {
+    /// Sorted by `(cells[0], cells[1])`.
+    faces: Vec<TpfaFace>,
+    /// Edges with one incident cell `(cell, local edge)`, sorted by edge.
+    one_sided: Vec<([NodeId; 2], (CellId, usize))>,
+    /// Faces on which the circumcentre distance floor was active.
+    cocircular_faces: usize,
+}
+
+/// The interior faces with their transmissibilities, visiting the edges in order (deterministic
+/// face order and error reports). Errors on an edge of more than two cells.
+fn interior_faces(
+    mesh: &Mesh,
+    cells: &CellData,
+    options: &TpfaOptions,
+) -> Result<Interior, FlowError> {
+    // Edge -> (cell, local edge) incidences, sorted by edge (then cell): each edge's incidences
+    // are a contiguous run, visited in edge order (deterministic face order and error reports).
+    // A sorted list rather than a hash map of vectors: 5x faster at a million cells.
+    let incidences = mesh.edge_incidences();
     let mut faces = Vec::new();
-    // Edges with one incident cell, sorted by edge.
     let mut one_sided: Vec<([NodeId; 2], (CellId, usize))> = Vec::new();
     let mut cocircular_faces = 0;
     let mut inc = Vec::with_capacity(2);
@@ -334,39 +398,11 @@ pub fn build_tpfa_with(
                 one_sided.push((*key, *only));
             }
             [p, q] => {
-                let (p, q) = if p.0 < q.0 { (*p, *q) } else { (*q, *p) };
-                let (si, m, n, a_len) = side(p.0, p.1)?;
-                let (sj, _, _, _) = side(q.0, q.1)?;
-                let (t, floored) = match options.centre {
-                    CellCentre::Centroid => (
-                        si.alpha_centroid * sj.alpha_centroid
-                            / (si.alpha_centroid + sj.alpha_centroid),
-                        false,
-                    ),
-                    CellCentre::Circumcentre => {
-                        let sum = si.d_circ + sj.d_circ;
-                        if sum < -DELAUNAY_TOLERANCE * a_len {
-                            return Err(FlowError::NotDelaunay {
-                                cells: [si.cell, sj.cell],
-                                nodes: *key,
-                                distance: sum,
-                            });
-                        }
-                        circumcentre_transmissibility(&si, &sj, a_len, eta)
-                    }
-                };
-                if floored {
+                let face = interior_face(mesh, cells, options, *key, *p, *q)?;
+                if face.floored {
                     cocircular_faces += 1;
                 }
-                faces.push(TpfaFace {
-                    cells: [si.cell, sj.cell],
-                    transmissibility: t,
-                    nodes: *key,
-                    length: a_len,
-                    midpoint: m,
-                    normal: n,
-                    floored,
-                });
+                faces.push(face);
             }
             _ => {
                 return Err(FlowError::NonManifoldEdge {
@@ -378,7 +414,64 @@ pub fn build_tpfa_with(
     }
     // Unique keys (one face per edge): the unstable sort is deterministic.
     faces.sort_unstable_by_key(|f| (f.cells[0], f.cells[1], f.nodes));
+    Ok(Interior {
+        faces,
+        one_sided,
+        cocircular_faces,
+    })
+}
 
+/// The face of edge `key` between the cells of `p` and `q` (`(cell, local edge)`), oriented from
+/// the smaller cell. Errors (circumcentres) on a non-Delaunay pair.
+fn interior_face(
+    mesh: &Mesh,
+    cells: &CellData,
+    options: &TpfaOptions,
+    key: [NodeId; 2],
+    p: (CellId, usize),
+    q: (CellId, usize),
+) -> Result<TpfaFace, FlowError> {
+    let (p, q) = if p.0 < q.0 { (p, q) } else { (q, p) };
+    let (si, m, n, a_len) = cells.side(mesh, options.centre, p.0, p.1)?;
+    let (sj, _, _, _) = cells.side(mesh, options.centre, q.0, q.1)?;
+    let (t, floored) = match options.centre {
+        CellCentre::Centroid => (
+            si.alpha_centroid * sj.alpha_centroid / (si.alpha_centroid + sj.alpha_centroid),
+            false,
+        ),
+        CellCentre::Circumcentre => {
+            let sum = si.d_circ + sj.d_circ;
+            if sum < -DELAUNAY_TOLERANCE * a_len {
+                return Err(FlowError::NotDelaunay {
+                    cells: [si.cell, sj.cell],
+                    nodes: key,
+                    distance: sum,
+                });
+            }
+            circumcentre_transmissibility(&si, &sj, a_len, options.distance_floor_fraction)
+        }
+    };
+    Ok(TpfaFace {
+        cells: [si.cell, sj.cell],
+        transmissibility: t,
+        nodes: key,
+        length: a_len,
+        midpoint: m,
+        normal: n,
+        floored,
+    })
+}
+
+/// The boundary faces, in the order of `Mesh::boundary_edges`, and how many of them are
+/// floored (non-Gabriel). Errors when the boundary edge records and the mesh's edges with one
+/// cell (`one_sided`) disagree.
+fn boundary_faces(
+    mesh: &Mesh,
+    cells: &CellData,
+    options: &TpfaOptions,
+    one_sided: &[([NodeId; 2], (CellId, usize))],
+) -> Result<(Vec<TpfaBoundaryFace>, usize), FlowError> {
+    let eta = options.distance_floor_fraction;
     let mut boundary_faces = Vec::with_capacity(mesh.boundary_edges.len());
     let mut non_gabriel_boundary_faces = 0;
     let mut seen = vec![false; one_sided.len()];
@@ -398,7 +491,7 @@ pub fn build_tpfa_with(
             return Err(bad);
         }
         seen[at] = true;
-        let (s, m, n, a_len) = side(cell, e)?;
+        let (s, m, n, a_len) = cells.side(mesh, options.centre, cell, e)?;
         let (alpha, floored) = match options.centre {
             CellCentre::Centroid => (s.alpha_centroid, false),
             CellCentre::Circumcentre => {
@@ -433,20 +526,7 @@ pub fn build_tpfa_with(
             cell: *cell,
         });
     }
-
-    let cell_centres = match options.centre {
-        CellCentre::Circumcentre => circ,
-        CellCentre::Centroid => cent,
-    };
-    Ok(Tpfa {
-        faces,
-        boundary_faces,
-        cell_centres,
-        cell_volumes: volumes,
-        centre: options.centre,
-        cocircular_faces,
-        non_gabriel_boundary_faces,
-    })
+    Ok((boundary_faces, non_gabriel_boundary_faces))
 }
 
 /// Circumcentre transmissibility of one interior face with the distance floor. Returns
