@@ -242,6 +242,53 @@ pub fn build_dfm(
     fracture_edges: &[([NodeId; 2], u32)],
     props: &[FractureProps],
 ) -> Result<Dfm, DfmError> {
+    check_inputs(mesh, tpfa, props)?;
+    let edges = MeshEdges::of(mesh, tpfa);
+    let mut cells = FractureCells::with_capacity(fracture_edges.len());
+    for (fc, &(nodes, fracture)) in fracture_edges.iter().enumerate() {
+        let (key, fi, pr) = cells.claim_edge(mesh, &edges, props, nodes, fracture)?;
+        cells.add(
+            mesh,
+            tpfa,
+            permeability,
+            fc as u32,
+            key,
+            &tpfa.faces[fi],
+            pr,
+        )?;
+    }
+    let (tips, fracture_boundary) = fracture_fracture_connections(
+        fracture_edges,
+        props,
+        &cells.length,
+        &cells.node_cells,
+        &edges.node_parts,
+        &mut cells.connections,
+    );
+    let matrix_faces = tpfa
+        .faces
+        .iter()
+        .filter(|f| !cells.on_fracture.contains(&sorted(f.nodes)))
+        .copied()
+        .collect();
+    Ok(Dfm {
+        fracture_cells: fracture_edges.to_vec(),
+        fracture_volume: cells.volume,
+        fracture_length: cells.length,
+        fracture_centres: cells.centres,
+        fracture_neighbours: cells.neighbours,
+        matrix_faces,
+        connections: cells.connections,
+        fracture_boundary,
+        tips,
+        non_gabriel_fracture_faces: cells.non_gabriel,
+        floored_fracture_faces: cells.floored,
+    })
+}
+
+/// `tpfa` was built on `mesh` (same number of cells) and every fracture's aperture and
+/// permeability are finite and > 0.
+fn check_inputs(mesh: &Mesh, tpfa: &Tpfa, props: &[FractureProps]) -> Result<(), DfmError> {
     if tpfa.cell_centres.len() != mesh.num_cells() {
         return Err(DfmError::MeshMismatch {
             tpfa_cells: tpfa.cell_centres.len(),
@@ -259,37 +306,88 @@ pub fn build_dfm(
             }
         }
     }
+    Ok(())
+}
 
-    let face_of: HashMap<[NodeId; 2], usize> = tpfa
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(i, f)| (sorted(f.nodes), i))
-        .collect();
-    let boundary_edges: HashSet<[NodeId; 2]> = mesh
-        .boundary_edges
-        .iter()
-        .map(|b| sorted(b.nodes))
-        .collect();
-    let mut node_parts: HashMap<NodeId, BTreeSet<u32>> = HashMap::new();
-    for b in &mesh.boundary_edges {
-        for v in b.nodes {
-            node_parts.entry(v).or_default().insert(b.part);
+/// The mesh edges a fracture edge is looked up in.
+struct MeshEdges {
+    /// The TPFA face (index into `Tpfa::faces`) of each interior edge (sorted node pair).
+    face_of: HashMap<[NodeId; 2], usize>,
+    /// The boundary edges (sorted node pairs).
+    boundary_edges: HashSet<[NodeId; 2]>,
+    /// The boundary parts touching each boundary node.
+    node_parts: HashMap<NodeId, BTreeSet<u32>>,
+}
+
+impl MeshEdges {
+    fn of(mesh: &Mesh, tpfa: &Tpfa) -> MeshEdges {
+        let face_of: HashMap<[NodeId; 2], usize> = tpfa
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (sorted(f.nodes), i))
+            .collect();
+        let boundary_edges: HashSet<[NodeId; 2]> = mesh
+            .boundary_edges
+            .iter()
+            .map(|b| sorted(b.nodes))
+            .collect();
+        let mut node_parts: HashMap<NodeId, BTreeSet<u32>> = HashMap::new();
+        for b in &mesh.boundary_edges {
+            for v in b.nodes {
+                node_parts.entry(v).or_default().insert(b.part);
+            }
+        }
+        MeshEdges {
+            face_of,
+            boundary_edges,
+            node_parts,
+        }
+    }
+}
+
+/// The fracture cells built so far: the [`Dfm`] fields of their names, and the fracture cells
+/// at each node.
+struct FractureCells {
+    volume: Vec<f64>,
+    length: Vec<f64>,
+    centres: Vec<[f64; 2]>,
+    neighbours: Vec<[CellId; 2]>,
+    /// The fracture edges (sorted node pairs).
+    on_fracture: HashSet<[NodeId; 2]>,
+    connections: Vec<DfmConnection>,
+    non_gabriel: usize,
+    floored: usize,
+    /// The fracture cells at each node, in cell order.
+    node_cells: BTreeMap<NodeId, Vec<u32>>,
+}
+
+impl FractureCells {
+    fn with_capacity(nf: usize) -> FractureCells {
+        FractureCells {
+            volume: Vec::with_capacity(nf),
+            length: Vec::with_capacity(nf),
+            centres: Vec::with_capacity(nf),
+            neighbours: Vec::with_capacity(nf),
+            on_fracture: HashSet::with_capacity(nf),
+            connections: Vec::with_capacity(2 * nf),
+            non_gabriel: 0,
+            floored: 0,
+            node_cells: BTreeMap::new(),
         }
     }
 
-    let nf = fracture_edges.len();
-    let mut fracture_volume = Vec::with_capacity(nf);
-    let mut fracture_length = Vec::with_capacity(nf);
-    let mut fracture_centres = Vec::with_capacity(nf);
-    let mut fracture_neighbours = Vec::with_capacity(nf);
-    let mut on_fracture = HashSet::with_capacity(nf);
-    let mut connections = Vec::with_capacity(2 * nf);
-    let mut non_gabriel_fracture_faces = 0;
-    let mut floored_fracture_faces = 0;
-    let mut node_cells: BTreeMap<NodeId, Vec<u32>> = BTreeMap::new();
-
-    for (fc, &(nodes, fracture)) in fracture_edges.iter().enumerate() {
+    /// Checks fracture edge `nodes` of fracture `fracture` (an interior mesh edge not listed
+    /// before, a fracture with properties) and marks it as a fracture edge. Returns its sorted
+    /// node pair, its TPFA face and its fracture's properties.
+    fn claim_edge<'p>(
+        &mut self,
+        mesh: &Mesh,
+        edges: &MeshEdges,
+        props: &'p [FractureProps],
+        nodes: [NodeId; 2],
+        fracture: u32,
+    ) -> Result<([NodeId; 2], usize, &'p FractureProps), DfmError> {
         let bad = |reason| DfmError::NotInteriorEdge { nodes, reason };
         if nodes.iter().any(|&v| v as usize >= mesh.num_nodes()) {
             return Err(bad("a node id is out of range"));
@@ -298,14 +396,14 @@ pub fn build_dfm(
             return Err(bad("its two nodes are the same"));
         }
         let key = sorted(nodes);
-        let Some(&fi) = face_of.get(&key) else {
-            return Err(bad(if boundary_edges.contains(&key) {
+        let Some(&fi) = edges.face_of.get(&key) else {
+            return Err(bad(if edges.boundary_edges.contains(&key) {
                 "it is a boundary edge (one triangle)"
             } else {
                 "the two nodes are not joined by a mesh edge"
             }));
         };
-        if !on_fracture.insert(key) {
+        if !self.on_fracture.insert(key) {
             return Err(DfmError::DuplicateFractureEdge { nodes });
         }
         let Some(pr) = props.get(fracture as usize) else {
@@ -315,14 +413,29 @@ pub fn build_dfm(
                 num_props: props.len(),
             });
         };
-        let face = &tpfa.faces[fi];
+        Ok((key, fi, pr))
+    }
+
+    /// Adds fracture cell `fc` on the edge `key` of TPFA face `face`, with properties `pr`: its
+    /// volume, length, centre and neighbours, and its two matrix–fracture connections.
+    #[allow(clippy::too_many_arguments)]
+    fn add(
+        &mut self,
+        mesh: &Mesh,
+        tpfa: &Tpfa,
+        permeability: &dyn Fn(CellId) -> [[f64; 2]; 2],
+        fc: u32,
+        key: [NodeId; 2],
+        face: &TpfaFace,
+        pr: &FractureProps,
+    ) -> Result<(), DfmError> {
         let (xa, xb) = (mesh.points[key[0] as usize], mesh.points[key[1] as usize]);
         let a_len = length(xa, xb);
         let m = midpoint(xa, xb);
-        fracture_volume.push(pr.aperture * a_len);
-        fracture_length.push(a_len);
-        fracture_centres.push(m);
-        fracture_neighbours.push(face.cells);
+        self.volume.push(pr.aperture * a_len);
+        self.length.push(a_len);
+        self.centres.push(m);
+        self.neighbours.push(face.cells);
         let alpha_f = a_len * pr.permeability / (0.5 * pr.aperture);
         for (s, &cell) in face.cells.iter().enumerate() {
             // face.normal points from cells[0] to cells[1]: out of cells[0].
@@ -342,21 +455,34 @@ pub fn build_dfm(
                 a_len,
                 alpha_f,
             )?;
-            non_gabriel_fracture_faces += usize::from(non_gabriel);
-            floored_fracture_faces += usize::from(floored);
-            connections.push(DfmConnection {
+            self.non_gabriel += usize::from(non_gabriel);
+            self.floored += usize::from(floored);
+            self.connections.push(DfmConnection {
                 kind: ConnKind::MatrixFracture,
                 a: cell,
-                b: fc as u32,
+                b: fc,
                 transmissibility: t,
             });
         }
         for v in key {
-            node_cells.entry(v).or_default().push(fc as u32);
+            self.node_cells.entry(v).or_default().push(fc);
         }
+        Ok(())
     }
+}
 
-    // Fracture–fracture connections (star–delta), tips and boundary ends.
+/// The fracture–fracture connections (star–delta, appended to `connections`) at every node with
+/// several fracture cells (`node_cells`), by increasing node; returns the tips and the fracture
+/// boundary entries `(fracture cell, part, α)` of the nodes with one fracture cell (on the
+/// boundary when `node_parts` has the node).
+fn fracture_fracture_connections(
+    fracture_edges: &[([NodeId; 2], u32)],
+    props: &[FractureProps],
+    fracture_length: &[f64],
+    node_cells: &BTreeMap<NodeId, Vec<u32>>,
+    node_parts: &HashMap<NodeId, BTreeSet<u32>>,
+    connections: &mut Vec<DfmConnection>,
+) -> (Vec<NodeId>, Vec<(u32, u32, f64)>) {
     let half_alpha = |fc: u32| {
         let (_, fracture) = fracture_edges[fc as usize];
         let pr = props[fracture as usize];
@@ -364,7 +490,7 @@ pub fn build_dfm(
     };
     let mut tips = Vec::new();
     let mut fracture_boundary = Vec::new();
-    for (&v, cells) in &node_cells {
+    for (&v, cells) in node_cells {
         if cells.len() == 1 {
             match node_parts.get(&v) {
                 Some(parts) => {
@@ -394,25 +520,5 @@ pub fn build_dfm(
             }
         }
     }
-
-    let matrix_faces = tpfa
-        .faces
-        .iter()
-        .filter(|f| !on_fracture.contains(&sorted(f.nodes)))
-        .copied()
-        .collect();
-
-    Ok(Dfm {
-        fracture_cells: fracture_edges.to_vec(),
-        fracture_volume,
-        fracture_length,
-        fracture_centres,
-        fracture_neighbours,
-        matrix_faces,
-        connections,
-        fracture_boundary,
-        tips,
-        non_gabriel_fracture_faces,
-        floored_fracture_faces,
-    })
+    (tips, fracture_boundary)
 }
