@@ -153,14 +153,7 @@ fn row(
         p.recipe.clone().unwrap_or_default(),
         p.ranks.to_string(),
     ];
-    for key in sets {
-        row.push(
-            p.sets
-                .iter()
-                .find(|(k, _)| k == key)
-                .map_or(String::new(), |(_, v)| v.clone()),
-        );
-    }
+    row.extend(sets.iter().map(|key| p.set_text(key)));
     let s = r.summary.as_ref().filter(|_| r.ok);
     let num = |f: &dyn Fn(&Summary) -> Option<f64>| -> String {
         s.and_then(f).map_or(String::new(), format_f64)

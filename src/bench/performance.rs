@@ -192,15 +192,6 @@ fn sci(x: Option<f64>) -> String {
     x.map_or(String::new(), |v| format!("{v:.2e}"))
 }
 
-fn sets_text(r: &PointResult) -> String {
-    r.point
-        .sets
-        .iter()
-        .map(|(k, v)| format!("{k}={v}"))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
 fn ok_summary(r: &PointResult) -> Option<&crate::output::summary::Summary> {
     r.summary.as_ref().filter(|_| r.ok)
 }
@@ -317,7 +308,7 @@ fn phase_table(m: &mut String, run: &LadderRun) {
             k.to_string(),
             r.point.series.clone(),
             r.point.ranks.to_string(),
-            format!("`{}`", sets_text(r)),
+            format!("`{}`", r.point.sets_text()),
             s.map_or(String::new(), |s| s.mesh.cells.to_string()),
             s.map_or(String::new(), |s| total_dofs(s).to_string()),
             opt(mt.krylov_per_newton_max, 1),

@@ -156,14 +156,7 @@ fn point_row(
             .map_or("default".into(), |r| format!("`{r}`")),
         p.ranks.to_string(),
     ];
-    for key in sets {
-        row.push(
-            p.sets
-                .iter()
-                .find(|(k, _)| k == key)
-                .map_or(String::new(), |(_, v)| v.clone()),
-        );
-    }
+    row.extend(sets.iter().map(|key| p.set_text(key)));
     row.push(s.map_or("".into(), |s| total_dofs(s).to_string()));
     row.push(s.map_or("".into(), |s| s.steps.to_string()));
     row.push(s.map_or("".into(), |s| s.newton_iterations.to_string()));

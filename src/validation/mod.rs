@@ -1,8 +1,8 @@
 //! `fracporo validate [ROWS.toml] [--out FILE] [--work DIR] [--ranks N] [--quick]`: runs every
 //! validation case named by a row file (default `docs/validation-cases.toml`), each distinct run
-//! once as a child `fracporo run` process (through the bench [`runner`](crate::bench::runner)), reads the
-//! quantities the rows name from each run's `summary.json` (or line CSV), compares them with their
-//! references and writes one markdown table (default `docs/validation.md`).
+//! once as a child `fracporo run` process (through the bench [`runner`](crate::bench::runner)),
+//! reads the quantities the rows name from each run's summary (or line CSV), compares them with
+//! their references and writes one markdown table (default `docs/validation.md`).
 //!
 //! The rows are data: the row format is documented in `docs/case-format.md` ("Validation rows")
 //! and at the top of `docs/validation-cases.toml`.
@@ -11,6 +11,9 @@
 //! not be read, a target was missed or the table could not be written (the table is still written
 //! when it can be); 2 bad input (arguments, row file, a case or recipe file that does not exist),
 //! checked before anything runs.
+//!
+//! Modules: `rows` the row file, `quantity` what a row reads and how its error is computed,
+//! `evaluate` the runs and each row's verdict, `table` the markdown table.
 
 mod evaluate;
 mod quantity;

@@ -31,6 +31,20 @@ pub enum Missing<'a> {
 }
 
 impl Point {
+    /// The overrides as `key=value key=value ...`.
+    pub fn sets_text(&self) -> String {
+        let sets: Vec<String> = self.sets.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        sets.join(" ")
+    }
+
+    /// The value of override `key` (empty when the point does not set it).
+    pub fn set_text(&self, key: &str) -> String {
+        self.sets
+            .iter()
+            .find(|(k, _)| k == key)
+            .map_or(String::new(), |(_, v)| v.clone())
+    }
+
     /// The first file of the point that does not exist (relative paths from the current
     /// directory): the case, then the recipe.
     pub fn missing_file(&self) -> Option<Missing<'_>> {
@@ -160,10 +174,9 @@ pub fn shown_command(p: &Point, dir: &Path) -> String {
 
 /// Prints `[i/n] NAME (R rank(s)) key=value ...SUFFIX ... ` to stderr: a point about to run.
 pub fn announce(i: usize, n: usize, name: &str, p: &Point, suffix: &str) {
-    let sets: Vec<String> = p.sets.iter().map(|(k, v)| format!("{k}={v}")).collect();
     eprint!(
         "[{i}/{n}] {name} ({} rank(s)) {}{suffix} ... ",
         p.ranks,
-        sets.join(" ")
+        p.sets_text()
     );
 }
