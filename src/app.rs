@@ -2119,6 +2119,9 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         .solver
         .recipes
         .insert("default".into(), format!("{recipe} (built-in)"));
+    if let Some(note) = solver::sa::direct_note() {
+        summary.solver.recipes.insert("fpsa".into(), note);
+    }
     summary.solver.options_files = args.options_files.clone();
     if let Some(msg) = &failure {
         summary.status = msg.clone();

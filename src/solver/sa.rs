@@ -343,13 +343,56 @@ pub fn install(
         sizes.push(counts.iter().sum());
     }
     if mats.is_empty() {
-        return Err(format!(
-            "PC type fpsa: the displacement field has {} unknowns, at most -fp_sa_max_coarse {max_coarse}: there is nothing to coarsen; use a direct solve (-options_file petsc-options/mechanics-direct.opts) or a smaller -fp_sa_max_coarse",
-            sizes[0]
-        ));
+        direct_instead(sizes[0], max_coarse)?;
+        return Ok(sizes);
     }
     petsc::set_sa_tentative(&mats).map_err(pe)?;
     Ok(sizes)
+}
+
+/// The option keys through which the recipes choose PC type fpsa (mechanics-only scenes: the whole
+/// operator; coupled scenes: the "u" split).
+const FPSA_KEYS: [&str; 2] = ["-pc_type", "-fieldsplit_u_pc_type"];
+
+/// What [`direct_instead`] did in this run, for `summary.solver.recipes` ([`direct_note`]).
+static DIRECT_NOTE: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(None);
+
+/// A displacement field of `n` unknowns, at most `max_coarse`, has no level to coarsen: every
+/// key of [`FPSA_KEYS`] that chooses fpsa chooses a direct solve instead (LU by MUMPS, as
+/// `mechanics-direct.opts`; the solver type is a default the user's options override), and
+/// [`direct_note`] says so. Fails only when fpsa is chosen through some other key.
+fn direct_instead(n: usize, max_coarse: usize) -> Result<(), String> {
+    let pe = |e: petsc::PetscError| e.to_string();
+    let mut replaced = Vec::new();
+    for key in FPSA_KEYS {
+        if petsc::Options::get_string(key).map_err(pe)?.as_deref() == Some("fpsa") {
+            petsc::Options::set(key, "lu").map_err(pe)?;
+            let prefix = key.trim_end_matches("pc_type");
+            petsc::Options::set_default(&format!("{prefix}pc_factor_mat_solver_type"), "mumps")
+                .map_err(pe)?;
+            replaced.push(key);
+        }
+    }
+    if petsc::Options::names_pc_type("fpsa").map_err(pe)? {
+        return Err(format!(
+            "PC type fpsa: the displacement field has {n} unknowns, at most -fp_sa_max_coarse {max_coarse}: there is nothing to coarsen; use a direct solve (-options_file petsc-options/mechanics-direct.opts) or a smaller -fp_sa_max_coarse"
+        ));
+    }
+    let note = format!(
+        "direct (LU, MUMPS) instead of fpsa ({}): {n} displacement unknowns, at most -fp_sa_max_coarse {max_coarse}, leave nothing to coarsen",
+        replaced.join(", ")
+    );
+    *DIRECT_NOTE.lock().unwrap_or_else(|e| e.into_inner()) = Some(note);
+    Ok(())
+}
+
+/// When this run's displacement field was too small for fpsa and solved directly instead, the
+/// one-line explanation (for `summary.solver.recipes`, key `fpsa`); else `None`.
+pub fn direct_note() -> Option<String> {
+    DIRECT_NOTE
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .clone()
 }
 
 #[cfg(test)]
