@@ -1423,6 +1423,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
         .map(|m| m.dirichlet_exact.clone())
         .unwrap_or_default();
     let system = System::with_fracture_mechanics(mesh, &dofs, &part, rank, mech, flow, fmech);
+    crate::singular::check(&case, mesh_geo, &system, &plates).map_err(AppError::Input)?;
     let contact = system.has_contact();
     let nonlinear = contact
         || system.fmech.as_ref().is_some_and(|fm| {

@@ -17,6 +17,7 @@ pub mod partition;
 pub mod petsc;
 pub mod physics;
 pub mod scene;
+pub mod singular;
 pub mod solver;
 pub mod stepping;
 pub mod system;

@@ -1,13 +1,12 @@
 //! From a case with fractures and mechanics to the split-node scene: the topology, the split mesh,
 //! the face data of [`crate::system::FractureMechanics`], the mechanics boundary data moved to node
-//! copies, and the check that no piece of the body is cut loose.
+//! copies (pieces cut loose are refused later, by [`crate::singular`]).
 
-use super::{build_indexed, cut_pieces_indexed, split_mesh, EdgeIndex, FractureTopology};
+use super::{build_indexed, split_mesh, EdgeIndex, FractureTopology};
 use crate::case::{Case, FracturePermeability};
 use crate::dof::PlateSpec;
 use crate::mesh::Mesh;
 use crate::physics::interface::{FaceGeometry, FaceLaw};
-use crate::physics::mechanics;
 use crate::system::{ApertureCoupling, ConnLaw, FlowData, FractureMechanics, MechanicsData};
 
 /// The split-node part of a scene.
@@ -34,6 +33,7 @@ pub fn build_split(
     let index = EdgeIndex::of(mesh);
     let topo =
         build_indexed(mesh, &index, &edges).map_err(|e| format!("{src}: [[fracture]]: {e}"))?;
+    drop(index);
     let seg_frac = crate::scene::segment_fractures(case);
     let frac_of = |k: usize| &case.fractures[seg_frac[edges[k].1 as usize]];
     let p0 = case.flow.initial_pressure;
@@ -66,64 +66,6 @@ pub fn build_split(
     } else {
         Vec::new()
     };
-
-    // Pieces cut loose: no displacement condition and no normal stiffness on any of their faces.
-    let pieces = cut_pieces_indexed(mesh, &index, &topo);
-    drop(index);
-    if pieces.len() > 1 && plates.is_empty() {
-        let mut piece_of = vec![0usize; mesh.num_cells()];
-        for (i, p) in pieces.iter().enumerate() {
-            for &c in p {
-                piece_of[c as usize] = i;
-            }
-        }
-        for (i, p) in pieces.iter().enumerate() {
-            let mut nodes: Vec<u32> = p.iter().flat_map(|&c| mesh.triangles[c as usize]).collect();
-            nodes.sort_unstable();
-            nodes.dedup();
-            let dir = &mech.dirichlet;
-            let constraints = nodes.iter().flat_map(|&v| {
-                (0..2)
-                    .filter(move |&c| dir[2 * v as usize + c].is_some())
-                    .map(move |c| (mesh.points[v as usize], c))
-            });
-            let Some(mode) = mechanics::unconstrained_rigid_modes(constraints) else {
-                continue;
-            };
-            let bounding: Vec<usize> = (0..nf)
-                .filter(|&k| {
-                    let c = &topo.cells[k];
-                    piece_of[c.plus_cell as usize] == i
-                        || c.minus_cell.is_some_and(|m| piece_of[m as usize] == i)
-                })
-                .collect();
-            if bounding.iter().all(|&k| law[k].kn == 0.0) {
-                let mut names: Vec<&str> =
-                    bounding.iter().map(|&k| frac_of(k).name.as_str()).collect();
-                names.sort_unstable();
-                names.dedup();
-                let area_centroid = p.iter().fold([0.0, 0.0, 0.0], |a, &c| {
-                    let x = mesh.cell_coords(c);
-                    let ar = crate::geometry::signed_area(x[0], x[1], x[2]).abs();
-                    let g = crate::geometry::centroid(&x);
-                    [a[0] + ar, a[1] + ar * g[0], a[2] + ar * g[1]]
-                });
-                return Err(format!(
-                    "{src}: the fractures cut the body into {} pieces and piece {} ({} triangles around ({:.4}, {:.4}), bounded by fracture(s) {}) has no displacement condition and only faces with normal_stiffness = 0, so it can move freely ({mode}); give those fractures a normal_stiffness > 0, or prescribe a displacement on a boundary part of that piece",
-                    pieces.len(),
-                    i + 1,
-                    p.len(),
-                    area_centroid[1] / area_centroid[0],
-                    area_centroid[2] / area_centroid[0],
-                    names
-                        .iter()
-                        .map(|n| format!("`{n}`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ));
-            }
-        }
-    }
 
     // Node data to copies: every copy of a node inherits its conditions.
     let ncopies = topo.num_copies();
@@ -306,7 +248,7 @@ steps = 1
             .unwrap();
         assert!(flow.fractures.is_some());
         assert_eq!(flow.stabilization.len(), flow.tpfa.faces.len());
-        let (lam, mu) = mechanics::lame(1.0e9, 0.3);
+        let (lam, mu) = crate::physics::mechanics::lame(1.0e9, 0.3);
         for (s, f) in flow.stabilization.iter().zip(&flow.tpfa.faces) {
             let expect = f.length * f.length / (4.0 * (lam + 2.0 * mu));
             assert!((s - expect).abs() <= 1e-12 * expect, "{s} vs {expect}");
