@@ -58,7 +58,8 @@ pub fn floating_piece(flow: &FlowData, fracture_storage: &[bool]) -> Option<Floa
             fix(bf.cell as usize);
         }
     }
-    let anchors = |kind: &WellKind| matches!(kind, WellKind::Pressure { index, .. } if *index > 0.0);
+    let anchors =
+        |kind: &WellKind| matches!(kind, WellKind::Pressure { index, .. } if *index > 0.0);
     for w in flow.wells.iter().filter(|w| anchors(&w.kind)) {
         fix(w.cell as usize);
     }
@@ -92,4 +93,102 @@ pub fn floating_piece(flow: &FlowData, fracture_storage: &[bool]) -> Option<Floa
         pieces: count,
         index,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::system::WellData;
+
+    const CASE: &str = r#"
+[physics]
+mechanics = false
+flow = true
+[domain]
+vertices = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+[domain.parts]
+bottom = [0]
+right = [1]
+top = [2]
+left = [3]
+[mesh]
+size = 0.2
+[material]
+porosity = 0.2
+permeability = 1.0e-12
+[fluid]
+viscosity = 1.0e-3
+compressibility = 0.0
+[[boundary]]
+part = "left"
+pressure = 1.0e6
+"#;
+
+    fn scene() -> FlowData {
+        let case = crate::case::from_str(CASE, "floating.toml", &[]).expect("case");
+        let mesh = crate::app::build_mesh(&case).expect("mesh");
+        let mut f = crate::scene::build(&case, &mesh)
+            .expect("scene")
+            .flow
+            .unwrap();
+        // Centroids instead of the TPFA centres (circumcentres may lie outside their cell).
+        f.tpfa.cell_centres = (0..mesh.num_cells() as u32)
+            .map(|c| mesh.centroid(c))
+            .collect();
+        f
+    }
+
+    /// The faces between cells on either side of x = 0.5 get no transmissibility: two pieces.
+    fn cut(f: &mut FlowData) {
+        let c = f.tpfa.cell_centres.clone();
+        for face in &mut f.tpfa.faces {
+            let [i, j] = face.cells.map(|k| c[k as usize][0] < 0.5);
+            if i != j {
+                face.transmissibility = 0.0;
+            }
+        }
+    }
+
+    #[test]
+    fn a_pressure_condition_anchors_the_piece_it_touches_only() {
+        let mut f = scene();
+        assert_eq!(floating_piece(&f, &[]), None);
+        cut(&mut f);
+        let p = floating_piece(&f, &[]).expect("right half floats");
+        assert_eq!((p.pieces, p.index), (2, p.index.min(1)));
+        assert!(p.fracture_cells.is_empty());
+        assert!(!p.cells.is_empty());
+        assert!(p
+            .cells
+            .iter()
+            .all(|&c| f.tpfa.cell_centres[c as usize][0] > 0.5));
+        // Storage holds it; so does a bottom-hole-pressure well in it (not a rate well).
+        let mut g = scene();
+        cut(&mut g);
+        g.inv_biot_modulus = 1e-10;
+        assert_eq!(floating_piece(&g, &[]), None);
+        let rate = WellData {
+            cell: p.cells[0],
+            kind: WellKind::Rate(1e-3),
+        };
+        f.wells.push(rate);
+        assert!(floating_piece(&f, &[]).is_some());
+        f.wells.push(WellData {
+            cell: p.cells[p.cells.len() / 2],
+            kind: WellKind::Pressure {
+                pressure: 1e5,
+                index: 1e-3,
+            },
+        });
+        assert_eq!(floating_piece(&f, &[]), None);
+    }
+
+    #[test]
+    fn without_any_pressure_condition_the_whole_domain_floats() {
+        let mut f = scene();
+        f.bc_pressure.iter_mut().for_each(|p| *p = None);
+        let p = floating_piece(&f, &[]).expect("floating");
+        assert_eq!((p.pieces, p.index), (1, 0));
+        assert_eq!(p.cells.len(), f.tpfa.cell_volumes.len());
+    }
 }

@@ -120,9 +120,14 @@ fn spring_fix(
             free.opens.iter().for_each(|&k| faces[k].normal_held = true);
         }
         if tangent {
-            free.slides.iter().for_each(|&k| faces[k].tangent_held = true);
+            free.slides
+                .iter()
+                .for_each(|&k| faces[k].tangent_held = true);
         }
-        let again = rigid::Restraints { faces: &faces, ..*r };
+        let again = rigid::Restraints {
+            faces: &faces,
+            ..*r
+        };
         rigid::free_motion(&again).is_none_or(|f| !f.pieces.iter().any(|p| free.pieces.contains(p)))
     };
     let (o, s) = (free.opens.clone(), free.slides.clone());
@@ -131,7 +136,10 @@ fn spring_fix(
     } else if !s.is_empty() && held(false, true) {
         Some(("shear_stiffness > 0", s))
     } else if !o.is_empty() && !s.is_empty() && held(true, true) {
-        Some(("normal_stiffness > 0 and shear_stiffness > 0", [o, s].concat()))
+        Some((
+            "normal_stiffness > 0 and shear_stiffness > 0",
+            [o, s].concat(),
+        ))
     } else {
         None
     }
@@ -145,7 +153,9 @@ fn mechanics_message<'a>(
 ) -> String {
     let pieces = rigid::Pieces::of(mesh);
     let in_group = |c: u32| free.pieces.contains(&pieces.of_cell[c as usize]);
-    let cells: Vec<u32> = (0..mesh.num_cells() as u32).filter(|&c| in_group(c)).collect();
+    let cells: Vec<u32> = (0..mesh.num_cells() as u32)
+        .filter(|&c| in_group(c))
+        .collect();
     let x = point_inside(mesh, &cells);
     let numbers: Vec<String> = free.pieces.iter().map(|p| (p + 1).to_string()).collect();
     let which = match numbers.len() {
@@ -187,7 +197,11 @@ fn flow_message(mesh: &Mesh, f: &crate::system::FlowData, p: &flow::Floating) ->
     let x = if p.cells.is_empty() {
         p.fracture_cells
             .first()
-            .and_then(|&k| f.fractures.as_ref().map(|fr| fr.dfm.fracture_centres[k as usize]))
+            .and_then(|&k| {
+                f.fractures
+                    .as_ref()
+                    .map(|fr| fr.dfm.fracture_centres[k as usize])
+            })
             .unwrap_or([f64::NAN; 2])
     } else {
         point_inside(mesh, &p.cells)

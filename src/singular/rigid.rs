@@ -42,13 +42,17 @@ pub struct Restraints<'a> {
     pub faces: &'a [Face],
 }
 
-/// Connected pieces of a mesh (cells joined through shared nodes), numbered by their lowest cell.
+/// Connected pieces of a mesh (cells joined through shared edges), numbered by their lowest cell.
+/// Two pieces that share a node only (a hinge) are distinct pieces, tied at that node.
 #[derive(Debug, Clone)]
 pub struct Pieces {
-    /// Piece of each node (`u32::MAX` for a node of no cell).
-    pub of_node: Vec<u32>,
+    /// Piece of each cell.
     pub of_cell: Vec<u32>,
     pub count: usize,
+    /// Piece of each node: that of its lowest-numbered piece (`u32::MAX` for a node of no cell).
+    pub of_node: Vec<u32>,
+    /// `(node, other piece)` for every further piece at a node shared by several (hinges).
+    pub hinges: Vec<(u32, u32)>,
 }
 
 fn find(parent: &mut [u32], mut i: u32) -> u32 {
@@ -89,31 +93,34 @@ pub fn classes(n: usize, pairs: impl Iterator<Item = (u32, u32)>) -> (Vec<u32>, 
 
 impl Pieces {
     pub fn of(mesh: &Mesh) -> Pieces {
-        let pairs = mesh
-            .triangles
-            .iter()
-            .flat_map(|t| [(t[0], t[1]), (t[0], t[2])]);
-        let (node_class, _) = classes(mesh.num_nodes(), pairs);
-        // Number the pieces by their lowest cell.
-        let mut id = vec![u32::MAX; mesh.num_nodes()];
-        let mut count = 0u32;
-        let of_cell: Vec<u32> = mesh
-            .triangles
-            .iter()
-            .map(|t| {
-                let c = node_class[t[0] as usize] as usize;
-                if id[c] == u32::MAX {
-                    id[c] = count;
-                    count += 1;
+        let inc = mesh.edge_incidences();
+        let pairs = inc
+            .chunk_by(|a, b| a.0 == b.0)
+            .flat_map(|run| run.windows(2).map(|w| (w[0].1, w[1].1)));
+        let (of_cell, count) = classes(mesh.num_cells(), pairs);
+        drop(inc);
+        let mut of_node = vec![u32::MAX; mesh.num_nodes()];
+        let mut hinges = Vec::new();
+        for (t, &p) in mesh.triangles.iter().zip(&of_cell) {
+            for &v in t {
+                let n = &mut of_node[v as usize];
+                if *n == u32::MAX || p < *n {
+                    if *n != u32::MAX {
+                        hinges.push((v, *n));
+                    }
+                    *n = p;
+                } else if p != *n {
+                    hinges.push((v, p));
                 }
-                id[c]
-            })
-            .collect();
-        let of_node = node_class.iter().map(|&c| id[c as usize]).collect();
+            }
+        }
+        hinges.sort_unstable();
+        hinges.dedup();
         Pieces {
-            of_node,
             of_cell,
-            count: count as usize,
+            count,
+            of_node,
+            hinges,
         }
     }
 }
@@ -172,7 +179,12 @@ fn layout(r: &Restraints) -> Layout {
     let pieces = Pieces::of(mesh);
     let both = r.faces.iter().filter(|f| f.normal_held && f.tangent_held);
     let pairs = both
-        .map(|f| (pieces.of_node[f.plus[0] as usize], pieces.of_node[f.minus[0] as usize]))
+        .map(|f| {
+            (
+                pieces.of_node[f.plus[0] as usize],
+                pieces.of_node[f.minus[0] as usize],
+            )
+        })
         .filter(|&(a, b)| a != u32::MAX && b != u32::MAX);
     let (group_of_piece, groups) = classes(pieces.count, pairs);
     let mut sum = vec![[0.0f64; 3]; groups];
@@ -247,7 +259,8 @@ fn constraints(r: &Restraints, lay: &Layout) -> Blocks {
         let t = [-f.normal[1], f.normal[0]];
         let dirs = [(f.normal_held, f.normal), (f.tangent_held, t)];
         for j in 0..2 {
-            let (Some(gp), Some(gm)) = (lay.group_of_node(f.plus[j]), lay.group_of_node(f.minus[j]))
+            let (Some(gp), Some(gm)) =
+                (lay.group_of_node(f.plus[j]), lay.group_of_node(f.minus[j]))
             else {
                 continue;
             };
@@ -266,6 +279,22 @@ fn constraints(r: &Restraints, lay: &Layout) -> Blocks {
                         blocks.add(gm, &rm, gp, &rp);
                     }
                 }
+            }
+        }
+    }
+    // A node shared by pieces moves with each of them.
+    for &(v, p) in &lay.pieces.hinges {
+        let (g, h) = (lay.group_of_node(v), lay.group_of_piece[p as usize]);
+        let Some(g) = g.filter(|&g| g != h) else {
+            continue;
+        };
+        let x = mesh.points[v as usize];
+        for d in [[1.0, 0.0], [0.0, 1.0]] {
+            let (rg, rh) = (lay.row(g, x, d), lay.row(h, x, d).map(|c| -c));
+            if g < h {
+                blocks.add(g, &rg, h, &rh);
+            } else {
+                blocks.add(h, &rh, g, &rg);
             }
         }
     }
@@ -348,11 +377,7 @@ pub fn free_motion(r: &Restraints) -> Option<FreeMotion> {
                 pieces: (0..lay.pieces.count as u32)
                     .filter(|&p| lay.group_of_piece[p as usize] == g)
                     .collect(),
-                modes: modes
-                    .basis()
-                    .iter()
-                    .map(|b| [b[0], b[1], b[2]])
-                    .collect(),
+                modes: modes.basis().iter().map(|b| [b[0], b[1], b[2]]).collect(),
                 centre: lay.centre[g as usize],
                 scale: lay.scale,
                 opens,
@@ -378,7 +403,8 @@ fn moving_faces(
         let t = [-f.normal[1], f.normal[0]];
         let mut jump = [false; 2];
         for j in 0..2 {
-            let (Some(gp), Some(gm)) = (lay.group_of_node(f.plus[j]), lay.group_of_node(f.minus[j]))
+            let (Some(gp), Some(gm)) =
+                (lay.group_of_node(f.plus[j]), lay.group_of_node(f.minus[j]))
             else {
                 continue;
             };
@@ -518,7 +544,12 @@ mod tests {
         d
     }
 
-    fn free(mesh: &Mesh, dir: &[Option<f64>], plates: &[PlateSpec], faces: &[Face]) -> Option<FreeMotion> {
+    fn free(
+        mesh: &Mesh,
+        dir: &[Option<f64>],
+        plates: &[PlateSpec],
+        faces: &[Face],
+    ) -> Option<FreeMotion> {
         free_motion(&Restraints {
             mesh,
             dirichlet: dir,
@@ -608,12 +639,48 @@ mod tests {
         assert_eq!(f.describe(), "translation in x");
     }
 
+    /// Two unit squares that share the corner (1, 1) only: nodes 0-3 the lower left one, 2 and
+    /// 4-6 the upper right one.
+    fn bow_tie() -> Mesh {
+        let mut m = stacked();
+        m.points = vec![
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [2.0, 1.0],
+            [2.0, 2.0],
+            [1.0, 2.0],
+        ];
+        m.triangles = vec![[0, 1, 2], [0, 2, 3], [2, 4, 5], [2, 5, 6]];
+        m
+    }
+
+    #[test]
+    fn a_piece_held_at_one_shared_node_turns_about_it() {
+        let m = bow_tie();
+        let p = Pieces::of(&m);
+        assert_eq!((p.count, p.of_cell.clone()), (2, vec![0, 0, 1, 1]));
+        assert_eq!(p.hinges, vec![(2, 1)]);
+        let d = dirichlet(7, &[0, 1]);
+        let f = free(&m, &d, &[], &[]).expect("hinge");
+        assert_eq!(f.pieces, vec![1]);
+        assert_eq!(f.describe(), "rotation about (1.0000, 1.0000)");
+        // A roller in x at (2, 2) holds it.
+        let mut d2 = d.clone();
+        d2[2 * 5] = Some(0.0);
+        assert!(free(&m, &d2, &[], &[]).is_none());
+    }
+
     #[test]
     fn no_constraint_leaves_the_three_motions_of_the_first_piece() {
         let m = stacked();
         let d = vec![None; 16];
         let f = free(&m, &d, &[], &[face(true, true)]).expect("free");
         assert_eq!(f.pieces, vec![0, 1]);
-        assert_eq!(f.describe(), "translation in x, translation in y and rotation");
+        assert_eq!(
+            f.describe(),
+            "translation in x, translation in y and rotation"
+        );
     }
 }
