@@ -7,7 +7,7 @@ mod common;
 use common::*;
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Squares `(x0, y0)` of side 1, `n` x `n` cells of two triangles each, merged where their nodes
 /// coincide; each square's boundary is two physical curves, `{name}_bottom` (y = y0) and
@@ -107,7 +107,7 @@ const ELASTIC: &str = "[physics]\nmechanics = true\nflow = false\n\n[mesh]\nfile
 
 /// Refused with exit 2 and one line holding `needles`, with the default recipe and with the
 /// direct solve (which would otherwise return an arbitrary rigid motion).
-fn assert_refused(case: &PathBuf, needles: &[&str]) {
+fn assert_refused(case: &Path, needles: &[&str]) {
     let tag = case.file_stem().unwrap().to_string_lossy().into_owned();
     let o = run(1, case, &out_dir(&format!("{tag}_out")), &[]);
     println!("{}", String::from_utf8_lossy(&o.stderr));

@@ -8,10 +8,10 @@
 
 mod common;
 use common::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The `--set` arguments that scale every mesh size of `case` by 3.2; `None` for a `mesh.file`.
-fn coarser(case: &PathBuf) -> Option<Vec<String>> {
+fn coarser(case: &Path) -> Option<Vec<String>> {
     let text = std::fs::read_to_string(case).unwrap();
     let doc: toml::Table = toml::from_str(&text).unwrap();
     let mesh = doc.get("mesh")?.as_table()?;
@@ -47,7 +47,7 @@ fn shipped_cases() -> Vec<PathBuf> {
 }
 
 /// Runs `case` coarsened on `ranks` ranks; returns the summary.
-fn run_coarse(case: &PathBuf, sets: &[String], ranks: usize) -> serde_json::Value {
+fn run_coarse(case: &Path, sets: &[String], ranks: usize) -> serde_json::Value {
     let name = case.file_stem().unwrap().to_string_lossy().into_owned();
     let mut args = Vec::new();
     for s in sets {

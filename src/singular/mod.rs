@@ -128,7 +128,8 @@ fn spring_fix(
             faces: &faces,
             ..*r
         };
-        rigid::free_motion(&again).is_none_or(|f| !f.pieces.iter().any(|p| free.pieces.contains(p)))
+        rigid::free_motion(&again)
+            .map_or(true, |f| !f.pieces.iter().any(|p| free.pieces.contains(p)))
     };
     let (o, s) = (free.opens.clone(), free.slides.clone());
     if !o.is_empty() && held(true, false) {

@@ -80,13 +80,13 @@ pub fn classes(n: usize, pairs: impl Iterator<Item = (u32, u32)>) -> (Vec<u32>, 
     let mut id = vec![u32::MAX; n];
     let mut of = vec![0u32; n];
     let mut count = 0;
-    for i in 0..n {
+    for (i, o) in of.iter_mut().enumerate() {
         let r = find(&mut parent, i as u32) as usize;
         if id[r] == u32::MAX {
             id[r] = count as u32;
             count += 1;
         }
-        of[i] = id[r];
+        *o = id[r];
     }
     (of, count)
 }

@@ -59,7 +59,7 @@ impl RowSpace {
             r[j] += v;
         }
         let norm0 = dot(&r, &r).sqrt();
-        if !(norm0 > 0.0) {
+        if norm0 == 0.0 || norm0.is_nan() {
             return false;
         }
         orthogonalize(&self.basis, &mut r);
