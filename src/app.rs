@@ -86,6 +86,9 @@ fn run_case(
     let (disc, physics) = collective(world, "discretization", discretized)?;
     // System: residual and Jacobian of this rank's cells. Solver: recipe, PETSc objects, SNES.
     let system = disc.system(physics, rank);
+    // Every rigid motion and every pressure level held, or the scene is refused before the solve.
+    let held = crate::singular::check(case, disc.geometry_mesh, &system, &disc.plates);
+    collective(world, "scene", held.map_err(AppError::Input))?;
     let mut solver = collective(world, "solver", Solver::new(world, &disc, &system, &rep))?;
     Stage::pop()?;
     let t_setup = t_setup0.elapsed().as_secs_f64() - t_partition;
@@ -267,6 +270,9 @@ fn summarize(
         .solver
         .recipes
         .insert("default".into(), format!("{recipe} (built-in)"));
+    if let Some(note) = crate::solver::sa::direct_note() {
+        summary.solver.recipes.insert("fpsa".into(), note);
+    }
     summary.solver.options_files = args.options_files.clone();
     summary.status = match &outcome.failure {
         Some(msg) => format!("failed: {msg}"),

@@ -19,6 +19,7 @@ pub mod petsc;
 pub mod physics;
 pub mod quantities;
 pub mod scene;
+pub mod singular;
 pub mod solver;
 pub mod stepping;
 pub mod system;
