@@ -168,14 +168,17 @@ fn pressure(
         Some(RawValue::Number(x)) => Some(PressureValue::Fixed(finite(ctx, &pkey, x, " in Pa")?)),
         Some(RawValue::Text(s)) if s == "exact" => match exact {
             Some(e) if e.solution.is_poroelastic() => Some(PressureValue::Exact),
-            Some(e) => return Err(ctx.invalid(
-                &pkey,
-                format!(
+            Some(e) => {
+                let problem = format!(
                     "\"exact\" needs an exact solution with a pressure field, but `{}` has none",
                     e.solution.name()
-                ),
-                "use exact solution \"terzaghi\" or \"mandel\", or give a number (Pa)",
-            )),
+                );
+                return Err(ctx.invalid(
+                    &pkey,
+                    problem,
+                    "use exact solution \"terzaghi\" or \"mandel\", or give a number (Pa)",
+                ));
+            }
             None => {
                 return Err(ctx.invalid(
                     &pkey,
