@@ -27,6 +27,8 @@ pub struct RunArgs {
     /// The `-options_file` arguments of the command line, in order (PETSc reads them at
     /// initialization and keeps no record of them in its options database).
     pub options_files: Vec<String>,
+    /// `--force`: run even when the estimated peak memory exceeds the available memory.
+    pub force: bool,
 }
 
 /// Runs one case. PETSc must be initialized on `world`.
@@ -43,6 +45,7 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     stages.mesh.push()?;
     let t0 = Instant::now();
     let case = case::load(&args.case, &args.sets).map_err(|e| AppError::Input(e.to_string()))?;
+    crate::resources::check_memory(world, &case, args.force)?;
     let mesh = mesh::build_mesh(&case)?;
     let quality = mesh::mesher::quality(&mesh);
     let t_mesh = t0.elapsed().as_secs_f64();

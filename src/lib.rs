@@ -18,6 +18,7 @@ pub mod partition;
 pub mod petsc;
 pub mod physics;
 pub mod quantities;
+pub mod resources;
 pub mod scene;
 pub mod solver;
 pub mod stepping;

@@ -23,7 +23,7 @@ pub use ksp::compose_near_null_space;
 pub use ksp::{Ksp, Pc};
 pub use log::{event_info, event_time, start_default_logging, Event, Stage};
 pub use mat::{CooLayout, LocalPattern, Mat, NullSpace, SplitCsr};
-pub use options::Options;
+pub use options::{known_option_names, OptionEntry, Options};
 pub use snes::{CallbackError, Snes, SnesCallbacks, SolveReport};
 pub use vec::{IndexSet, Scatter, Vector};
 

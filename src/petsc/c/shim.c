@@ -40,6 +40,28 @@ void fp_error_message(PetscErrorCode code, char *buf, size_t len)
   }
 }
 
+PetscErrorCode fp_type_names(const char *cls, const char ***names, int *n)
+{
+  PetscFunctionList list = NULL;
+  *names = NULL;
+  *n     = 0;
+  if (!strcmp(cls, "ksp")) {
+    PetscCall(KSPInitializePackage());
+    list = KSPList;
+  } else if (!strcmp(cls, "pc")) {
+    PetscCall(PCInitializePackage());
+    list = PCList;
+  } else if (!strcmp(cls, "snes")) {
+    PetscCall(SNESInitializePackage());
+    list = SNESList;
+  } else if (!strcmp(cls, "linesearch")) {
+    PetscCall(SNESInitializePackage());
+    list = SNESLineSearchList;
+  }
+  if (!list) return 0;
+  return PetscFunctionListGet(list, names, n);
+}
+
 PetscViewer fp_viewer_stdout_world(void) { return PETSC_VIEWER_STDOUT_WORLD; }
 
 int fp_scalar_is_real_double(void)

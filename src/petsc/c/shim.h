@@ -25,6 +25,10 @@ PetscErrorCode fp_frame_set_rotation(Mat R);
 /* PC type "fpsa" (sa_pc.c): registration, and the tentative prolongators it uses (n = 0 releases). */
 PetscErrorCode fp_sa_register(void);
 PetscErrorCode fp_sa_set_tentative(PetscInt n, Mat *T);
+/* The registered type names of a class, "ksp", "pc", "snes" or "linesearch" (its package is
+ * initialized first): *names is a PetscMalloc'ed array (free it with fp_free) of PETSc's own strings;
+ * *n = 0 for another class. */
+PetscErrorCode fp_type_names(const char *cls, const char ***names, int *n);
 /* Faults in the pages wholly inside [ptr, ptr + len) for writing in one system call (madvise
  * MADV_POPULATE_WRITE), contents unchanged; 0 or the errno (EINVAL before Linux 5.14). */
 int fp_prefault(void *ptr, size_t len);
