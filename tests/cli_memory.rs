@@ -169,8 +169,20 @@ const MEASURED: &[(&str, &[&str], usize, u64, f64)] = &[
         359891,
         991160.0,
     ),
-    ("flow-hydrostatic.toml", &["mesh.size=0.01"], 1, 359217, 301008.0),
-    ("flow-hydrostatic.toml", &["mesh.size=0.01"], 2, 359217, 248000.0),
+    (
+        "flow-hydrostatic.toml",
+        &["mesh.size=0.01"],
+        1,
+        359217,
+        301008.0,
+    ),
+    (
+        "flow-hydrostatic.toml",
+        &["mesh.size=0.01"],
+        2,
+        359217,
+        248000.0,
+    ),
 ];
 
 #[test]
@@ -208,4 +220,31 @@ fn the_verdict_compares_all_ranks_with_the_available_memory() {
     let two = 2.0 * resources::peak_bytes_per_rank(PhysicsKind::Mechanics, cells, 2);
     assert!(two > one);
     assert!(resources::memory_verdict(&c, cells, 2, 0.99 * two).is_some());
+}
+
+#[test]
+fn the_cell_estimate_follows_the_mesher_with_refine_discs() {
+    // Shipped cases whose [[mesh.refine]] discs hold much of the mesh, and one without.
+    for name in [
+        "sneddon.toml",
+        "flow-wells.toml",
+        "lamb-single-crack.toml",
+        "two-wells-conductive.toml",
+        "cubic-law-injection.toml",
+        "elastic-mms.toml",
+    ] {
+        let c = case(name, &[]);
+        let est = resources::expected_cells(&c).expect("a polygon case");
+        let mesh = fracporo::mesh::build_mesh(&c).expect("mesh");
+        let ratio = est / mesh.num_cells() as f64;
+        println!(
+            "{name}: estimate {est:.0}, mesh {} (x{ratio:.2})",
+            mesh.num_cells()
+        );
+        assert!(
+            (0.7..1.3).contains(&ratio),
+            "{name}: {est} for {}",
+            mesh.num_cells()
+        );
+    }
 }
