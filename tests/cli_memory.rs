@@ -183,6 +183,13 @@ const MEASURED: &[(&str, &[&str], usize, u64, f64)] = &[
         359217,
         248000.0,
     ),
+    (
+        "flow-hydrostatic.toml",
+        &["mesh.size=0.005"],
+        1,
+        1434685,
+        1097216.0,
+    ),
 ];
 
 #[test]
