@@ -30,6 +30,8 @@ pub struct RunArgs {
     /// The `-options_file` arguments of the command line, in order (PETSc reads them at
     /// initialization and keeps no record of them in its options database).
     pub options_files: Vec<String>,
+    /// `--force`: run even when the estimated peak memory exceeds the available memory.
+    pub force: bool,
 }
 
 /// Runs one case. PETSc must be initialized on `world`.
@@ -69,6 +71,8 @@ fn run_case(
         rank0: rank == 0,
         terminal: std::io::stderr().is_terminal(),
     };
+    // Refused before meshing when the estimated peak memory exceeds what the node has.
+    collective(world, "memory", crate::resources::check_memory(world, case, args.force))?;
     let mesh = collective(world, "mesh", mesh::build_mesh(case))?;
     let quality = mesh::mesher::quality(&mesh);
     let t_mesh = clock.total.elapsed().as_secs_f64();

@@ -54,10 +54,13 @@ fn expect_error(case: &Path, args: &[&str], needles: &[&str]) -> String {
     for n in needles {
         assert!(stderr.contains(n), "error does not mention `{n}`: {stderr}");
     }
-    assert!(
-        !out.join("summary.json").exists(),
-        "no summary for a failed input"
-    );
+    // Refused before the run took its directory: no summary; after: the summary says why.
+    if let Ok(text) = std::fs::read_to_string(out.join("summary.json")) {
+        let s: serde_json::Value = serde_json::from_str(&text).expect("summary is JSON");
+        let status = s["status"].as_str().unwrap_or_default();
+        let why = lines[0].trim_start_matches("error: ");
+        assert_eq!(status, format!("failed: {why}"), "the summary of a failed input");
+    }
     println!("{}", lines[0]);
     stderr
 }

@@ -48,32 +48,86 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
         path: path.to_path_buf(),
         msg,
     })?;
+    let groups = PhysicalCurves::of(&msh, &names);
+    let (node_xy, node_of_tag) = read_nodes(&msh, &msh_err)?;
+    let (tris, lines) = read_elements(&msh, &groups, &node_of_tag, &msh_err)?;
+    let (points, triangles, new_id) = used_triangles(&node_xy, &tris, &msh_err)?;
+    let edge_cells = edge_cells(&points, &triangles, &msh_err)?;
+    let (line_group, interior_lines) =
+        tagged_lines(&lines, &new_id, &edge_cells, &groups.index, &msh_err)?;
+    let boundary_edges = boundary_edges(&points, &triangles, &edge_cells, &line_group, &msh_err)?;
+    Ok(Mesh {
+        points,
+        triangles,
+        boundary_edges,
+        part_names: groups.part_names,
+        interior_lines,
+        constraint_edges: Vec::new(),
+    })
+}
 
-    // Physical groups of each curve entity.
-    let mut curve_groups: HashMap<i32, Vec<i32>> = HashMap::new();
-    if let Some(ent) = &msh.data.entities {
-        for c in &ent.curves {
-            curve_groups.insert(c.tag, c.physical_tags.iter().map(|t| t.abs()).collect());
+/// The error of a MSH file's content.
+type MshErr<'a> = dyn Fn(String) -> MeshError + 'a;
+/// A triangle (node indices in file order) and its element tag.
+type FileTriangle = ([usize; 3], u64);
+/// A tagged line: (nodes, group tag, element tag, curve tag).
+type FileLine = ([usize; 2], i32, u64, i32);
+/// Edge (lower node, higher node) -> (adjacent triangles, the first of them).
+type EdgeCells = HashMap<(NodeId, NodeId), (u32, u32)>;
+
+/// The key of an edge: its nodes in increasing order.
+fn key(a: NodeId, b: NodeId) -> (NodeId, NodeId) {
+    (a.min(b), a.max(b))
+}
+
+/// The physical groups of dimension 1 (curves): the parts of the mesh.
+struct PhysicalCurves {
+    /// Physical groups of each curve entity.
+    curve_groups: HashMap<i32, Vec<i32>>,
+    /// Group tag -> part index.
+    index: HashMap<i32, u32>,
+    part_names: Vec<String>,
+}
+
+impl PhysicalCurves {
+    fn of(msh: &mshio::MshFile<u64, i32, f64>, names: &BTreeMap<(i32, i32), String>) -> Self {
+        // Physical groups of each curve entity.
+        let mut curve_groups: HashMap<i32, Vec<i32>> = HashMap::new();
+        if let Some(ent) = &msh.data.entities {
+            for c in &ent.curves {
+                curve_groups.insert(c.tag, c.physical_tags.iter().map(|t| t.abs()).collect());
+            }
+        }
+        // Part names: all dimension-1 physical groups, by tag.
+        let mut groups: BTreeMap<i32, String> = names
+            .iter()
+            .filter(|((d, _), _)| *d == 1)
+            .map(|((_, t), n)| (*t, n.clone()))
+            .collect();
+        for tags in curve_groups.values() {
+            for &t in tags {
+                groups.entry(t).or_insert_with(|| t.to_string());
+            }
+        }
+        let group_index: HashMap<i32, u32> = groups
+            .keys()
+            .enumerate()
+            .map(|(i, &t)| (t, i as u32))
+            .collect();
+        let part_names: Vec<String> = groups.values().cloned().collect();
+        PhysicalCurves {
+            curve_groups,
+            index: group_index,
+            part_names,
         }
     }
-    // Part names: all dimension-1 physical groups, by tag.
-    let mut groups: BTreeMap<i32, String> = names
-        .iter()
-        .filter(|((d, _), _)| *d == 1)
-        .map(|((_, t), n)| (*t, n.clone()))
-        .collect();
-    for tags in curve_groups.values() {
-        for &t in tags {
-            groups.entry(t).or_insert_with(|| t.to_string());
-        }
-    }
-    let group_index: HashMap<i32, u32> = groups
-        .keys()
-        .enumerate()
-        .map(|(i, &t)| (t, i as u32))
-        .collect();
-    let part_names: Vec<String> = groups.values().cloned().collect();
+}
 
+/// Nodes: their coordinates in file order and the index of each tag.
+fn read_nodes(
+    msh: &mshio::MshFile<u64, i32, f64>,
+    msh_err: &MshErr,
+) -> Result<(Vec<[f64; 2]>, HashMap<u64, usize>), MeshError> {
     // Nodes: tag -> (x, y).
     let nodes = msh
         .data
@@ -113,13 +167,23 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
             node_xy.push([node.x, node.y]);
         }
     }
+    Ok((node_xy, node_of_tag))
+}
+
+/// Triangles and tagged lines, with the indices of their nodes.
+fn read_elements(
+    msh: &mshio::MshFile<u64, i32, f64>,
+    groups: &PhysicalCurves,
+    node_of_tag: &HashMap<u64, usize>,
+    msh_err: &MshErr,
+) -> Result<(Vec<FileTriangle>, Vec<FileLine>), MeshError> {
+    let curve_groups = &groups.curve_groups;
     let node = |tag: u64, what: &dyn Fn() -> String| {
         node_of_tag
             .get(&tag)
             .copied()
             .ok_or_else(|| msh_err(format!("{} refers to unknown node {tag}", what())))
     };
-
     // Elements.
     let elements = msh
         .data
@@ -182,7 +246,16 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
             "no 3-node triangles; is this a 2D mesh (gmsh -2)?".into(),
         ));
     }
+    Ok((tris, lines))
+}
 
+/// The nodes used by triangles (in file order) and the triangles on them, counter-clockwise;
+/// `new_id` maps file nodes to mesh nodes (`NodeId::MAX` for unused ones).
+fn used_triangles(
+    node_xy: &[[f64; 2]],
+    tris: &[FileTriangle],
+    msh_err: &MshErr,
+) -> Result<(Vec<[f64; 2]>, Vec<[NodeId; 3]>, Vec<NodeId>), MeshError> {
     // Keep the nodes used by triangles, in file order.
     let mut new_id = vec![NodeId::MAX; node_xy.len()];
     for (t, _) in &tris {
@@ -212,10 +285,17 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
         }
         triangles.push(t);
     }
+    Ok((points, triangles, new_id))
+}
 
+/// The triangles of each edge (at most two).
+fn edge_cells(
+    points: &[[f64; 2]],
+    triangles: &[[NodeId; 3]],
+    msh_err: &MshErr,
+) -> Result<EdgeCells, MeshError> {
     // Edge -> adjacent triangles.
-    let key = |a: NodeId, b: NodeId| (a.min(b), a.max(b));
-    let mut edge_cells: HashMap<(NodeId, NodeId), (u32, u32)> = HashMap::new();
+    let mut edge_cells: EdgeCells = HashMap::new();
     for (c, t) in triangles.iter().enumerate() {
         for k in 0..3 {
             let e = edge_cells
@@ -231,6 +311,18 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
             }
         }
     }
+    Ok(edge_cells)
+}
+
+/// The part of each tagged edge, and the tagged interior edges (fracture candidates).
+#[allow(clippy::type_complexity)]
+fn tagged_lines(
+    lines: &[FileLine],
+    new_id: &[NodeId],
+    edge_cells: &EdgeCells,
+    group_index: &HashMap<i32, u32>,
+    msh_err: &MshErr,
+) -> Result<(HashMap<(NodeId, NodeId), u32>, Vec<([NodeId; 2], u32)>), MeshError> {
     // Tagged lines.
     let mut line_group: HashMap<(NodeId, NodeId), u32> = HashMap::new();
     let mut interior_lines = Vec::new();
@@ -255,7 +347,17 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
             interior_lines.push(([a, b], gi));
         }
     }
-    // Boundary edges, in triangle order, each oriented CCW within its cell.
+    Ok((line_group, interior_lines))
+}
+
+/// Boundary edges, in triangle order, each oriented CCW within its cell, with their parts.
+fn boundary_edges(
+    points: &[[f64; 2]],
+    triangles: &[[NodeId; 3]],
+    edge_cells: &EdgeCells,
+    line_group: &HashMap<(NodeId, NodeId), u32>,
+    msh_err: &MshErr,
+) -> Result<Vec<BoundaryEdge>, MeshError> {
     let mut boundary_edges = Vec::new();
     for (c, t) in triangles.iter().enumerate() {
         for k in 0..3 {
@@ -277,14 +379,7 @@ pub fn parse_msh(bytes: &[u8], path: &Path) -> Result<Mesh, MeshError> {
             });
         }
     }
-    Ok(Mesh {
-        points,
-        triangles,
-        boundary_edges,
-        part_names,
-        interior_lines,
-        constraint_edges: Vec::new(),
-    })
+    Ok(boundary_edges)
 }
 
 /// The `$PhysicalNames` section (ASCII in both ASCII and binary files): (dim, tag) -> name.

@@ -69,7 +69,7 @@ impl RunDir {
             if path.is_dir() && is_piece_dir(case_name, &name) {
                 for piece in std::fs::read_dir(&path).into_iter().flatten().flatten() {
                     let pname = piece.file_name().to_string_lossy().into_owned();
-                    if is_output_file(case_name, &pname) {
+                    if piece.path().is_file() && is_output_file(case_name, &pname) {
                         std::fs::remove_file(piece.path()).map_err(|e| self.io_error(e))?;
                     }
                 }
