@@ -404,3 +404,68 @@ fn speed_two_million_cells() {
         quality(&m).min_angle_deg
     );
 }
+
+/// Issue 26: a fracture in a domain that is not an axis-parallel rectangle (a square with one
+/// corner moved, the same square rotated by 30 degrees, random quadrilaterals) meshes with every
+/// angle at or above the limit.
+#[test]
+fn fracture_in_skewed_and_rotated_domains() {
+    let skew = vec![[0.0, 0.0], [1.0, 0.0], [1.0, 1.2], [0.0, 1.0]];
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let rot = |p: [f64; 2]| [c * p[0] - s * p[1], s * p[0] + c * p[1]];
+    let mut domains = vec![
+        (skew.clone(), [[0.3, 0.5], [0.7, 0.5]]),
+        (
+            skew.iter().map(|&p| rot(p)).collect(),
+            [rot([0.3, 0.5]), rot([0.7, 0.5])],
+        ),
+    ];
+    // Quadrilaterals with corners jittered around the unit square.
+    let mut x = 12345u64;
+    let mut rnd = || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..12 {
+        let mut q: Vec<[f64; 2]> = unit_square();
+        for p in q.iter_mut() {
+            p[0] += 0.3 * (rnd() - 0.5);
+            p[1] += 0.3 * (rnd() - 0.5);
+        }
+        domains.push((q, [[0.3, 0.5], [0.7, 0.5]]));
+    }
+    for min_angle in [20.0, 28.0] {
+        for (v, f) in &domains {
+            let mut sp = spec(v.clone(), 0.1);
+            sp.min_angle_deg = min_angle;
+            sp.extra_segments = vec![*f];
+            let m = mesh_polygon(&sp).unwrap_or_else(|e| panic!("{v:?}: {e}"));
+            check_mesh(&m, v, min_angle);
+            assert!(!m.constraint_edges.is_empty());
+        }
+    }
+}
+
+/// A fracture tip 1e-9 m from another fracture: it meshes (graded down to the gap), or the
+/// refusal is one line naming both fractures.
+#[test]
+fn near_touching_fractures_mesh_or_are_refused_naming_them() {
+    let mut s = spec(unit_square(), 0.1);
+    s.extra_segments = vec![[[0.2, 0.5], [0.8, 0.5]], [[0.5, 0.5 + 1e-9], [0.5, 0.9]]];
+    match mesh_polygon(&s) {
+        Ok(m) => {
+            check_mesh(&m, &unit_square(), 28.0);
+            assert!(m.constraint_edges.iter().any(|e| e.1 == 1));
+        }
+        Err(e) => {
+            let e = e.to_string();
+            assert!(!e.contains('\n'), "{e}");
+            assert!(
+                e.contains("extra segment 0") && e.contains("extra segment 1"),
+                "{e}"
+            );
+        }
+    }
+}

@@ -12,16 +12,20 @@
 //! 5. drop the triangles outside the polygon, renumber nodes and cells along a Hilbert curve, and
 //!    recover boundary edges and segment pieces by walking the constraint chains.
 
+mod angles;
 mod breaks;
 mod chains;
+mod diagnose;
 mod error;
 mod extract;
 mod predicates;
 mod quality;
+mod repair;
 mod size;
 mod triangulate;
 mod validate;
 
+pub use angles::{Feature, InputAngle};
 pub use error::MeshError;
 pub(crate) use extract::hilbert_key;
 pub use quality::{quality, MeshQuality};
@@ -75,6 +79,12 @@ const MAX_CELLS: f64 = 2.0e8;
 /// of `extra_segments` in [`Mesh::constraint_edges`]. The minimum angle reaches `min_angle_deg`
 /// except next to small input angles (between boundary edges and/or segments), which are kept.
 pub fn mesh_polygon(spec: &MeshSpec) -> Result<Mesh, MeshError> {
+    mesh_polygon_with_angles(spec).map(|(mesh, _)| mesh)
+}
+
+/// [`mesh_polygon`], and the input angles below `min_angle_deg` (smallest first): the only places
+/// where triangles may have angles below `min_angle_deg`.
+pub fn mesh_polygon_with_angles(spec: &MeshSpec) -> Result<(Mesh, Vec<InputAngle>), MeshError> {
     let poly = validate::validate_polygon(spec)?;
     validate::validate_size_points(spec)?;
     let hfield = SizeField {
@@ -97,8 +107,21 @@ pub fn mesh_polygon(spec: &MeshSpec) -> Result<Mesh, MeshError> {
     }
 
     let br = breaks::collect_breaks(&poly, spec)?;
-    let cons = triangulate::presplit_chains(&poly, &br, &hfield)?;
-    let mut cdt = triangulate::load(&cons)?;
-    let excluded = triangulate::refine(&mut cdt, &cons, estimate, spec, &hfield)?;
-    extract::extract(&cdt, &excluded, &poly, &cons.poly_vid, &cons.seg_vid, spec)
+    let angles = angles::small_input_angles(&poly, &br, spec);
+    let mut cons = triangulate::presplit_chains(&poly, &br, &hfield)?;
+    if !spec.extra_segments.is_empty() {
+        let outside = triangulate::add_frame(&mut cons, &poly, spec.size);
+        estimate += outside / (SQRT3_4 * spec.size * spec.size);
+    }
+    let forced = repair::Forced::new(spec, &angles);
+    let named = |e: MeshError| match e {
+        MeshError::Stuck { x, y, .. } => forced.error_at([x, y]),
+        e => e,
+    };
+    let mut cdt = triangulate::load(&cons).map_err(named)?;
+    let excluded =
+        triangulate::refine(&mut cdt, &cons, estimate, spec, &hfield, &forced).map_err(named)?;
+    let mesh = extract::extract(&cdt, &excluded, &poly, &cons.poly_vid, &cons.seg_vid, spec)
+        .map_err(named)?;
+    Ok((mesh, angles))
 }

@@ -49,9 +49,12 @@ pub(super) fn outside_mask(cdt: &Cdt, poly_vid: &[usize]) -> Result<Vec<bool>, M
                     }
                 }
                 None => {
-                    return Err(MeshError::Internal(
-                        "the domain leaks to the outside: boundary chain not closed".into(),
-                    ))
+                    let p = e.from().position();
+                    return Err(MeshError::Stuck {
+                        x: p.x,
+                        y: p.y,
+                        what: "the domain leaks to the outside: boundary chain not closed".into(),
+                    });
                 }
             }
         }
@@ -67,7 +70,16 @@ pub(super) fn vpos(cdt: &Cdt, i: usize) -> [f64; 2] {
 /// Walk the chain of constraint edges from vertex `from` to vertex `to` along a straight line.
 /// Returns `(a, b, face on the left of a->b, undirected edge index)` per piece, in order.
 pub(super) fn walk(cdt: &Cdt, from: usize, to: usize) -> Result<Vec<Piece>, MeshError> {
-    let target = vpos(cdt, to);
+    let (start, target) = (vpos(cdt, from), vpos(cdt, to));
+    let line = sub(target, start);
+    let line_len = dot(line, line).sqrt();
+    // A vertex within `line_tol` of the line is on it: rounding of split points, not a turn.
+    let scale = start[0]
+        .abs()
+        .max(start[1].abs())
+        .max(target[0].abs())
+        .max(target[1].abs());
+    let line_tol = 1e-9 * line_len + 1e-13 * scale;
     let mut cur = from;
     let mut out = Vec::new();
     for _ in 0..=cdt.num_vertices() {
@@ -77,17 +89,24 @@ pub(super) fn walk(cdt: &Cdt, from: usize, to: usize) -> Result<Vec<Piece>, Mesh
         let cp = vpos(cdt, cur);
         let dv = sub(target, cp);
         let dl = dot(dv, dv).sqrt();
-        let mut best: Option<(f64, usize, Option<usize>, usize)> = None;
+        let t_cur = dot(sub(cp, start), line);
+        // (on the line and ahead, cosine towards the target, next vertex, face, edge)
+        let mut best: Option<(bool, f64, usize, Option<usize>, usize)> = None;
         for e in cdt.vertex(FixedVertexHandle::from_index(cur)).out_edges() {
             if !e.is_constraint_edge() {
                 continue;
             }
             let q = e.to().position();
-            let u = sub([q.x, q.y], cp);
+            let q = [q.x, q.y];
+            let u = sub(q, cp);
             let c = dot(u, dv) / (dot(u, u).sqrt() * dl);
-            if best.map_or(true, |b| c > b.0) {
+            let rel = sub(q, start);
+            let off = (rel[0] * line[1] - rel[1] * line[0]).abs() / line_len;
+            let on = off <= line_tol && dot(rel, line) > t_cur;
+            if best.map_or(true, |b| (on, c) > (b.0, b.1)) {
                 let face = e.face().as_inner().map(|f| f.fix().index());
                 best = Some((
+                    on,
                     c,
                     e.to().fix().index(),
                     face,
@@ -96,20 +115,19 @@ pub(super) fn walk(cdt: &Cdt, from: usize, to: usize) -> Result<Vec<Piece>, Mesh
             }
         }
         match best {
-            Some((c, next, face, ue)) if c > 1.0 - 1e-8 => {
+            Some((on, c, next, face, ue)) if on || c > 1.0 - 1e-8 => {
                 out.push((cur, next, face, ue));
                 cur = next;
             }
             _ => {
-                return Err(MeshError::Internal(format!(
-                    "constraint chain from ({}, {}) to ({}, {}) is broken at ({}, {})",
-                    vpos(cdt, from)[0],
-                    vpos(cdt, from)[1],
-                    target[0],
-                    target[1],
-                    cp[0],
-                    cp[1]
-                )))
+                return Err(MeshError::Stuck {
+                    x: cp[0],
+                    y: cp[1],
+                    what: format!(
+                        "constraint chain from ({}, {}) to ({}, {}) is broken",
+                        start[0], start[1], target[0], target[1]
+                    ),
+                })
             }
         }
     }

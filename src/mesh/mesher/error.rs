@@ -54,8 +54,17 @@ pub enum MeshError {
     TooManyCells { estimate: f64, limit: f64 },
     #[error("triangulation failed: {0}")]
     Triangulation(String),
-    #[error("mesh refinement did not complete within {budget} additional vertices; lower min_angle_deg (e.g. to 25-28) or check for tiny input features (very short edges, near-touching segments)")]
-    RefinementIncomplete { budget: usize },
+    #[error("mesh refinement cannot finish near ({x}, {y}): {cause}; {fix}")]
+    Refinement {
+        x: f64,
+        y: f64,
+        cause: String,
+        fix: String,
+    },
+    /// Refinement stuck at a point; [`mesh_polygon`](super::mesh_polygon) turns it into
+    /// [`MeshError::Refinement`], naming the input feature responsible.
+    #[error("internal mesher error at ({x}, {y}): {what}")]
+    Stuck { x: f64, y: f64, what: String },
     #[error("internal mesher error: {0}")]
     Internal(String),
     #[error("{path}: cannot read file: {source}")]

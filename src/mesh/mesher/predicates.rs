@@ -6,13 +6,14 @@ pub fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])
 }
 
-/// Signed area of a polygon (shoelace formula), positive for counter-clockwise order (m²).
+/// Signed area of a polygon (shoelace formula about its first vertex, so that large coordinates
+/// do not cancel), positive for counter-clockwise order (m²).
 pub fn polygon_signed_area(v: &[[f64; 2]]) -> f64 {
     let n = v.len();
     let mut s = 0.0;
     for i in 0..n {
-        let a = v[i];
-        let b = v[(i + 1) % n];
+        let a = sub(v[i], v[0]);
+        let b = sub(v[(i + 1) % n], v[0]);
         s += a[0] * b[1] - b[0] * a[1];
     }
     0.5 * s

@@ -3,6 +3,7 @@
 
 use super::breaks::{merge_close, Breaks, Chain, Classes};
 use super::chains::{outside_mask, vpos};
+use super::repair::{bad_triangles, min_angle_deg, repair, Forced};
 use super::size::{presplit, SizeField, SQRT3_4};
 use super::validate::Polygon;
 use super::{Cdt, MeshError, MeshSpec};
@@ -105,6 +106,38 @@ pub(super) fn presplit_chains(
     })
 }
 
+/// Surround the domain by a rectangular frame of constraint edges at distance `margin` (m) from
+/// its bounding box, and return the area between frame and domain (m²).
+///
+/// With interior segments, spade's exclusion of outer faces (an even-odd count of constraint
+/// crossings) cannot be used, so spade refines every face of the convex hull of the points. When
+/// that hull is the domain boundary itself, a boundary split point that rounds to the inner side
+/// of its polygon edge leaves a non-constraint hull edge over it, and spade refines the sliver
+/// between the two without end. With the frame, the hull is an axis-parallel rectangle away from
+/// the domain, and the boundary chain is an ordinary constraint chain with faces on both sides.
+pub(super) fn add_frame(cons: &mut Constraints, poly: &Polygon, margin: f64) -> f64 {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in &poly.v {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k] - margin);
+            hi[k] = hi[k].max(p[k] + margin);
+        }
+    }
+    let first = cons.vertices.len();
+    for c in [
+        [lo[0], lo[1]],
+        [hi[0], lo[1]],
+        [hi[0], hi[1]],
+        [lo[0], hi[1]],
+    ] {
+        cons.vertices.push(Point2::new(c[0], c[1]));
+    }
+    for k in 0..4 {
+        cons.edges.push([first + k, first + (k + 1) % 4]);
+    }
+    (hi[0] - lo[0]) * (hi[1] - lo[1]) - poly.area
+}
+
 /// Load the constraint set into a new triangulation (vertices, then constraint edges).
 pub(super) fn load(cons: &Constraints) -> Result<Cdt, MeshError> {
     let (vertices, edges) = (cons.vertices.clone(), cons.edges.as_slice());
@@ -143,12 +176,29 @@ pub(super) fn load(cons: &Constraints) -> Result<Cdt, MeshError> {
     }
     if let Some(e) = conflicts.first() {
         let (a, b) = (vpos(&cdt, e[0]), vpos(&cdt, e[1]));
-        return Err(MeshError::Triangulation(format!(
-            "constraint piece ({}, {})-({}, {}) crosses another constraint (nearly touching or crossing segments?)",
-            a[0], a[1], b[0], b[1]
-        )));
+        return Err(MeshError::Stuck {
+            x: 0.5 * (a[0] + b[0]),
+            y: 0.5 * (a[1] + b[1]),
+            what: format!(
+                "constraint piece ({}, {})-({}, {}) crosses another constraint",
+                a[0], a[1], b[0], b[1]
+            ),
+        });
     }
     Ok(cdt)
+}
+
+/// Refinement ran out of vertices: stuck where the last vertex went.
+fn stuck_at_last(cdt: &Cdt, budget: usize) -> MeshError {
+    let p = cdt
+        .vertices()
+        .next_back()
+        .map_or([0.0; 2], |v| [v.position().x, v.position().y]);
+    MeshError::Stuck {
+        x: p[0],
+        y: p[1],
+        what: format!("refinement needs more than {budget} additional vertices"),
+    }
 }
 
 /// Refine `cdt` to the angle limit and the global area limit, then grade it to the local sizes by
@@ -159,16 +209,17 @@ pub(super) fn refine(
     estimate: f64,
     spec: &MeshSpec,
     hfield: &SizeField,
+    forced: &Forced,
 ) -> Result<Vec<bool>, MeshError> {
     let (num_loaded, poly_vid) = (cons.vertices.len(), &cons.poly_vid);
     // Refinement: global limits, then local grading by centroid insertion.
-    let budget = (4.0 * estimate) as usize + 10 * num_loaded + 10_000;
+    let budget = (10.0 * estimate) as usize + 100 * num_loaded + 100_000;
     let area_max = SQRT3_4 * spec.size * spec.size;
     let mut last = None;
-    for _round in 0..200 {
+    for _round in 0..1000 {
         let used = cdt.num_vertices() - num_loaded;
         if used >= budget {
-            return Err(MeshError::RefinementIncomplete { budget });
+            return Err(stuck_at_last(cdt, budget));
         }
         let params = RefinementParameters::<f64>::new()
             .with_angle_limit(AngleLimit::from_deg(spec.min_angle_deg))
@@ -185,7 +236,7 @@ pub(super) fn refine(
                 )
             })?;
         if !res.refinement_complete {
-            return Err(MeshError::RefinementIncomplete { budget });
+            return Err(stuck_at_last(cdt, budget));
         }
         let excluded = outside_mask(cdt, poly_vid)?;
         let mut inserts = Vec::new();
@@ -205,11 +256,25 @@ pub(super) fn refine(
                 }
             }
         }
-        last = Some(excluded);
         if inserts.is_empty() {
-            break;
+            // Triangles spade left below the angle limit, not explained by the input: repair.
+            let bad = bad_triangles(cdt, &excluded, spec.min_angle_deg, forced);
+            if bad.is_empty() {
+                last = Some(excluded);
+                break;
+            }
+            if repair(cdt, &bad)? == 0 {
+                return Err(MeshError::Stuck {
+                    x: bad[0][0][0],
+                    y: bad[0][0][1],
+                    what: format!(
+                        "cannot repair a triangle of angle {:.3} degrees",
+                        min_angle_deg(&bad[0])
+                    ),
+                });
+            }
+            continue;
         }
-        last = None;
         for c in inserts {
             cdt.insert(Point2::new(c[0], c[1])).map_err(tri_err)?;
         }

@@ -18,7 +18,8 @@ pub(super) fn finite(what: impl Fn() -> String, p: [f64; 2]) -> Result<(), MeshE
 pub(super) struct Polygon {
     pub v: Vec<[f64; 2]>,
     pub parts: Vec<u32>,
-    /// Distance tolerance (m) for "touching": 1e-10 of the bounding-box diagonal.
+    /// Distance tolerance (m) for "touching": 1e-10 of the bounding-box diagonal, plus a few
+    /// units in the last place of the largest coordinate.
     pub tol: f64,
     pub area: f64,
 }
@@ -60,7 +61,8 @@ pub(super) fn validate_polygon(spec: &MeshSpec) -> Result<Polygon, MeshError> {
         }
     }
     let diag = dist(lo, hi);
-    let tol = 1e-10 * diag;
+    let scale = lo.iter().chain(&hi).fold(0.0f64, |s, x| s.max(x.abs()));
+    let tol = 1e-10 * diag + 1e-15 * scale;
     let v = &spec.vertices;
     for i in 0..n {
         let j = (i + 1) % n;
