@@ -3,12 +3,17 @@
 //! Pipeline (all steps deterministic: same input, bit-identical output):
 //! 1. validate the input (polygon simple, sizes positive, segments inside) and orient it CCW;
 //! 2. collect the break points of every constraint chain: polygon vertices, segment end points,
-//!    points where segments touch the boundary, segment–segment intersections (X and T junctions);
-//! 3. pre-split every chain piece at spacing <= local size h(x), so boundary parts conform;
-//! 4. bulk-load a constrained Delaunay triangulation (`spade`) and refine it (Ruppert/Chew) with the
+//!    points where segments touch the boundary, segment–segment intersections (X and T junctions),
+//!    and the input angles below the angle limit (the only places where triangles may stay below it);
+//! 3. pre-split every chain piece at spacing <= local size h(x), so boundary parts conform; with
+//!    segments, surround the domain by a rectangular constraint frame (see `add_frame`);
+//! 4. load a constrained Delaunay triangulation (`spade`) and refine it (Ruppert/Chew) with the
 //!    angle limit and the global area limit `sqrt(3)/4 size²`; local grading (size points) is done
 //!    by inserting centroids of too large triangles and refining again, until no triangle exceeds
-//!    its local area limit `sqrt(3)/4 h(centroid)²`;
+//!    its local area limit `sqrt(3)/4 h(centroid)²`; triangles spade leaves below the angle limit
+//!    that no small input angle explains are repaired (circumcentre, or split of the constraint
+//!    piece it encroaches on) and refined again; refinement that cannot finish is reported with
+//!    the input feature responsible (`diagnose`);
 //! 5. drop the triangles outside the polygon, renumber nodes and cells along a Hilbert curve, and
 //!    recover boundary edges and segment pieces by walking the constraint chains.
 
