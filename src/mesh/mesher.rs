@@ -114,7 +114,8 @@ pub fn mesh_polygon_with_angles(spec: &MeshSpec) -> Result<(Mesh, Vec<InputAngle
     let br = breaks::collect_breaks(&poly, spec)?;
     let angles = angles::small_input_angles(&poly, &br, spec);
     let mut cons = triangulate::presplit_chains(&poly, &br, &hfield)?;
-    if !spec.extra_segments.is_empty() {
+    // An axis-parallel rectangle's boundary splits exactly: it is its own hull, without a frame.
+    if !spec.extra_segments.is_empty() && !axis_parallel_rectangle(&poly.v) {
         let outside = triangulate::add_frame(&mut cons, &poly, spec.size);
         estimate += outside / (SQRT3_4 * spec.size * spec.size);
     }
@@ -129,4 +130,14 @@ pub fn mesh_polygon_with_angles(spec: &MeshSpec) -> Result<(Mesh, Vec<InputAngle
     let mesh = extract::extract(&cdt, &excluded, &poly, &cons.poly_vid, &cons.seg_vid, spec)
         .map_err(named)?;
     Ok((mesh, angles))
+}
+
+/// Whether the polygon `v` is a rectangle with sides parallel to the axes (4 vertices, each side
+/// exactly horizontal or vertical).
+fn axis_parallel_rectangle(v: &[[f64; 2]]) -> bool {
+    v.len() == 4
+        && (0..4).all(|k| {
+            let (a, b) = (v[k], v[(k + 1) % 4]);
+            (a[0] == b[0]) != (a[1] == b[1])
+        })
 }
