@@ -72,7 +72,11 @@ fn run_case(
         terminal: std::io::stderr().is_terminal(),
     };
     // Refused before meshing when the estimated peak memory exceeds what the node has.
-    collective(world, "memory", crate::resources::check_memory(world, case, args.force))?;
+    collective(
+        world,
+        "memory",
+        crate::resources::check_memory(world, case, args.force),
+    )?;
     let mesh = collective(world, "mesh", mesh::build_mesh(case))?;
     let quality = mesh::mesher::quality(&mesh);
     let t_mesh = clock.total.elapsed().as_secs_f64();

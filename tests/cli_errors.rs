@@ -59,7 +59,11 @@ fn expect_error(case: &Path, args: &[&str], needles: &[&str]) -> String {
         let s: serde_json::Value = serde_json::from_str(&text).expect("summary is JSON");
         let status = s["status"].as_str().unwrap_or_default();
         let why = lines[0].trim_start_matches("error: ");
-        assert_eq!(status, format!("failed: {why}"), "the summary of a failed input");
+        assert_eq!(
+            status,
+            format!("failed: {why}"),
+            "the summary of a failed input"
+        );
     }
     println!("{}", lines[0]);
     stderr

@@ -72,6 +72,10 @@ type MshErr<'a> = dyn Fn(String) -> MeshError + 'a;
 type FileTriangle = ([usize; 3], u64);
 /// A tagged line: (nodes, group tag, element tag, curve tag).
 type FileLine = ([usize; 2], i32, u64, i32);
+/// Node coordinates in file order, and the index of each node tag.
+type FileNodes = (Vec<[f64; 2]>, HashMap<u64, usize>);
+/// Mesh points, triangles, and the mesh node of each file node.
+type UsedTriangles = (Vec<[f64; 2]>, Vec<[NodeId; 3]>, Vec<NodeId>);
 /// Edge (lower node, higher node) -> (adjacent triangles, the first of them).
 type EdgeCells = HashMap<(NodeId, NodeId), (u32, u32)>;
 
@@ -127,7 +131,7 @@ impl PhysicalCurves {
 fn read_nodes(
     msh: &mshio::MshFile<u64, i32, f64>,
     msh_err: &MshErr,
-) -> Result<(Vec<[f64; 2]>, HashMap<u64, usize>), MeshError> {
+) -> Result<FileNodes, MeshError> {
     // Nodes: tag -> (x, y).
     let nodes = msh
         .data
@@ -255,10 +259,10 @@ fn used_triangles(
     node_xy: &[[f64; 2]],
     tris: &[FileTriangle],
     msh_err: &MshErr,
-) -> Result<(Vec<[f64; 2]>, Vec<[NodeId; 3]>, Vec<NodeId>), MeshError> {
+) -> Result<UsedTriangles, MeshError> {
     // Keep the nodes used by triangles, in file order.
     let mut new_id = vec![NodeId::MAX; node_xy.len()];
-    for (t, _) in &tris {
+    for (t, _) in tris {
         for &v in t {
             new_id[v] = 0;
         }
@@ -271,7 +275,7 @@ fn used_triangles(
         }
     }
     let mut triangles = Vec::with_capacity(tris.len());
-    for (t, tag) in &tris {
+    for (t, tag) in tris {
         let mut t = t.map(|v| new_id[v]);
         let x = t.map(|v| points[v as usize]);
         let a = crate::geometry::signed_area(x[0], x[1], x[2]);
@@ -326,7 +330,7 @@ fn tagged_lines(
     // Tagged lines.
     let mut line_group: HashMap<(NodeId, NodeId), u32> = HashMap::new();
     let mut interior_lines = Vec::new();
-    for (l, g, tag, curve) in &lines {
+    for (l, g, tag, curve) in lines {
         let (a, b) = (new_id[l[0]], new_id[l[1]]);
         if a == NodeId::MAX || b == NodeId::MAX {
             return Err(msh_err(format!(
