@@ -45,6 +45,10 @@ pub fn run(world: &SimpleCommunicator, args: &RunArgs) -> Result<Summary, AppErr
     stages.mesh.push()?;
     let case = case::load(&args.case, &args.sets).map_err(|e| AppError::Input(e.to_string()));
     let case = collective(world, "case", case)?;
+    // Refused before meshing (and before the run takes its directory) when the estimated peak
+    // memory exceeds what the node has.
+    let memory = crate::resources::check_memory(world, &case, args.force);
+    collective(world, "memory", memory)?;
     // The output directory belongs to this run from now on (rank 0 holds its lock).
     let (case_name, out_dir) = output_names(&case, args);
     let claimed = (rank == 0).then(|| claim_output(&out_dir, &case_name, &case));
@@ -71,12 +75,6 @@ fn run_case(
         rank0: rank == 0,
         terminal: std::io::stderr().is_terminal(),
     };
-    // Refused before meshing when the estimated peak memory exceeds what the node has.
-    collective(
-        world,
-        "memory",
-        crate::resources::check_memory(world, case, args.force),
-    )?;
     let mesh = collective(world, "mesh", mesh::build_mesh(case))?;
     let quality = mesh::mesher::quality(&mesh);
     let t_mesh = clock.total.elapsed().as_secs_f64();

@@ -5,34 +5,12 @@
 mod common;
 use common::*;
 use fracporo::resources::{self, PhysicsKind};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::time::{Duration, Instant};
 
 /// Runs `fracporo run ARGS... -skip_petscrc` on `ranks` ranks with a 120 s limit.
 fn run_args(ranks: usize, args: &[&str]) -> Output {
-    let mut cmd = Command::new("timeout");
-    cmd.arg("120");
-    if ranks > 1 {
-        cmd.args([
-            "mpirun",
-            "--allow-run-as-root",
-            "--oversubscribe",
-            "-n",
-            &ranks.to_string(),
-        ]);
-    }
-    let o = cmd
-        .arg(bin())
-        .arg("run")
-        .args(args)
-        .arg("-skip_petscrc")
-        .current_dir(repo())
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .output()
-        .expect("spawn fracporo");
-    assert_ne!(o.status.code(), Some(124), "fracporo timed out: {args:?}");
-    o
+    run_limited(ranks, args, 120, &[])
 }
 
 fn error_lines(o: &Output) -> Vec<String> {

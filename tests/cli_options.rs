@@ -5,34 +5,11 @@
 
 mod common;
 use common::*;
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// Runs `fracporo run ARGS... -skip_petscrc` on `ranks` ranks with a 180 s limit.
 fn run_args(ranks: usize, args: &[&str]) -> Output {
-    let mut cmd = Command::new("timeout");
-    cmd.arg("180");
-    if ranks > 1 {
-        cmd.args([
-            "mpirun",
-            "--allow-run-as-root",
-            "--oversubscribe",
-            "-n",
-            &ranks.to_string(),
-        ]);
-    }
-    let o = cmd
-        .arg(bin())
-        .arg("run")
-        .args(args)
-        .arg("-skip_petscrc")
-        .current_dir(repo())
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .env_remove("PETSC_OPTIONS")
-        .output()
-        .expect("spawn fracporo");
-    assert_ne!(o.status.code(), Some(124), "fracporo timed out: {args:?}");
-    o
+    run_limited(ranks, args, 180, &["PETSC_OPTIONS"])
 }
 
 fn stderr(o: &Output) -> String {

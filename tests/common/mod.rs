@@ -20,6 +20,35 @@ pub fn out_dir(name: &str) -> PathBuf {
     d
 }
 
+/// `fracporo run ARGS... -skip_petscrc` on `ranks` ranks (under `mpirun` from 2 on) in the
+/// repository, killed by `timeout` after `limit_s` seconds; asserts that it was not.
+pub fn run_limited(ranks: usize, args: &[&str], limit_s: u32, without_env: &[&str]) -> Output {
+    let mut cmd = Command::new("timeout");
+    cmd.arg(limit_s.to_string());
+    if ranks > 1 {
+        cmd.args([
+            "mpirun",
+            "--allow-run-as-root",
+            "--oversubscribe",
+            "-n",
+            &ranks.to_string(),
+        ]);
+    }
+    cmd.arg(bin())
+        .arg("run")
+        .args(args)
+        .arg("-skip_petscrc")
+        .current_dir(repo())
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
+    for v in without_env {
+        cmd.env_remove(v);
+    }
+    let o = cmd.output().expect("spawn fracporo");
+    assert_ne!(o.status.code(), Some(124), "fracporo timed out: {args:?}");
+    o
+}
+
 /// Runs `fracporo run CASE --out OUT ARGS... -skip_petscrc` on `ranks` ranks.
 pub fn run(ranks: usize, case: &Path, out: &Path, args: &[&str]) -> Output {
     let mut cmd = if ranks == 1 {
