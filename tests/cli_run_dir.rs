@@ -5,34 +5,13 @@
 
 mod common;
 
-use common::{bin, out_dir, repo, summary};
+use common::{command, out_dir, repo, summary};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn spawn(ranks: usize, case: &str, out: &Path, args: &[&str]) -> Child {
-    let mut cmd = if ranks == 1 {
-        Command::new(bin())
-    } else {
-        let mut c = Command::new("mpirun");
-        c.args([
-            "--allow-run-as-root",
-            "--oversubscribe",
-            "-n",
-            &ranks.to_string(),
-            bin(),
-        ]);
-        c
-    };
-    cmd.current_dir(repo())
-        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
-        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
-        .arg("run")
-        .arg(repo().join(case))
-        .arg("--out")
-        .arg(out)
-        .args(args)
-        .arg("-skip_petscrc")
+    command(ranks, &repo().join(case), out, args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

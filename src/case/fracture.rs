@@ -58,17 +58,7 @@ fn locate(p: P, v: &[P], tol: f64) -> Where {
     if (0..n).any(|i| dist_to_segment(p, v[i], v[(i + 1) % n]) <= tol) {
         return Where::OnBoundary;
     }
-    let mut odd = false;
-    for i in 0..n {
-        let (a, b) = (v[i], v[(i + 1) % n]);
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1]);
-            if p[0] < x {
-                odd = !odd;
-            }
-        }
-    }
-    if odd {
+    if super::validate::even_odd(p, v) {
         Where::Inside
     } else {
         Where::Outside

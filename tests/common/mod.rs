@@ -49,8 +49,8 @@ pub fn run_limited(ranks: usize, args: &[&str], limit_s: u32, without_env: &[&st
     o
 }
 
-/// Runs `fracporo run CASE --out OUT ARGS... -skip_petscrc` on `ranks` ranks.
-pub fn run(ranks: usize, case: &Path, out: &Path, args: &[&str]) -> Output {
+/// `fracporo run CASE --out OUT ARGS... -skip_petscrc` on `ranks` ranks, not started.
+pub fn command(ranks: usize, case: &Path, out: &Path, args: &[&str]) -> Command {
     let mut cmd = if ranks == 1 {
         Command::new(bin())
     } else {
@@ -73,7 +73,14 @@ pub fn run(ranks: usize, case: &Path, out: &Path, args: &[&str]) -> Output {
         .arg(out)
         .args(args)
         .arg("-skip_petscrc");
-    cmd.output().expect("spawn fracporo")
+    cmd
+}
+
+/// Runs `fracporo run CASE --out OUT ARGS... -skip_petscrc` on `ranks` ranks.
+pub fn run(ranks: usize, case: &Path, out: &Path, args: &[&str]) -> Output {
+    command(ranks, case, out, args)
+        .output()
+        .expect("spawn fracporo")
 }
 
 /// Runs and asserts success, returning the parsed summary.

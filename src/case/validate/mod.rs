@@ -21,6 +21,7 @@ use super::{Case, CaseError, Ctx, Geometry, Loads, Physics};
 use check::vec2;
 
 pub(crate) use check::{num, pt, unique_name};
+pub(crate) use segments::even_odd;
 
 pub(crate) fn convert(ctx: &Ctx, raw: RawCase, origin: &Path) -> Result<Case, CaseError> {
     let physics = physics(ctx, raw.physics)?;

@@ -67,6 +67,13 @@ pub(super) fn inside(p: [f64; 2], v: &[[f64; 2]]) -> bool {
             return false;
         }
     }
+    even_odd(p, v)
+}
+
+/// Whether a ray from `p` in +x crosses the edges of the polygon `v` an odd number of times (the
+/// even-odd rule; `p` off the edges).
+pub(crate) fn even_odd(p: [f64; 2], v: &[[f64; 2]]) -> bool {
+    let n = v.len();
     let mut odd = false;
     for i in 0..n {
         let (a, b) = (v[i], v[(i + 1) % n]);
