@@ -83,13 +83,7 @@ pub(super) fn small_input_angles(poly: &Polygon, br: &Breaks, spec: &MeshSpec) -
                 .map(|(k, c)| (Feature::Segment(k), c)),
         );
     for (feature, chain) in chains {
-        let mut b: Vec<(f64, usize)> = chain
-            .breaks
-            .iter()
-            .map(|&(t, id)| (t, cls.find(id)))
-            .collect();
-        b.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-        b.dedup_by_key(|x| x.1);
+        let b = chain.merged_breaks(&mut cls);
         for w in b.windows(2) {
             let (p, q) = (br.pts[w[0].1], br.pts[w[1].1]);
             let len = dist(p, q);

@@ -30,6 +30,21 @@ pub(super) struct Chain {
     pub breaks: Vec<(f64, usize)>,
 }
 
+impl Chain {
+    /// The break points along the chain with each point replaced by its class in `cls` (points
+    /// merged as one), in order of parameter, one per class.
+    pub fn merged_breaks(&self, cls: &mut Classes) -> Vec<(f64, usize)> {
+        let mut b: Vec<(f64, usize)> = self
+            .breaks
+            .iter()
+            .map(|&(t, id)| (t, cls.find(id)))
+            .collect();
+        b.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        b.dedup_by_key(|x| x.1);
+        b
+    }
+}
+
 /// Break points of all constraint chains (polygon edges, then extra segments).
 pub(super) struct Breaks {
     pub pts: Vec<[f64; 2]>,

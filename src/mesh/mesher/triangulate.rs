@@ -40,13 +40,7 @@ pub(super) fn presplit_chains(
                     cls: &mut Classes,
                     edges: &mut Vec<[usize; 2]>|
      -> Option<(usize, usize)> {
-        let mut b: Vec<(f64, usize)> = chain
-            .breaks
-            .iter()
-            .map(|&(t, id)| (t, cls.find(id)))
-            .collect();
-        b.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-        b.dedup_by_key(|x| x.1);
+        let b = chain.merged_breaks(cls);
         if b.len() < 2 {
             return None;
         }
